@@ -212,7 +212,7 @@ class HeapPlan:
     timestep_safety: float | None = 10.0      # None: the flume's (ContactModel default, 30)
     target_deg: float = TARGET_REPOSE_DEG
     tolerance_deg: float = 1.0
-    max_refinements: int = 2
+    max_refinements: int = 3
 
     def __post_init__(self):
         if not self.frictions or not self.seeds or not self.verify_seeds:

@@ -15,13 +15,16 @@ The simulation (``heap.in.j2``):
 * the base plate (type 2, the flume's surface material) reaches ``plate_reach_m`` beyond the
   hopper in the open directions and ``plate_back_m`` behind it, with a low rim
   (``rim_height_m``) so that a sphere rolling away stays in the model;
-* the cluster (C1: 53 stones, 8 kg; ``n_stones`` reduces it for tests) is inserted in and above
-  the hopper, falls in for ``fill_time_s``, settles with a temporary drag (as the flume's
-  release box does), then the walls move and the run continues until every stone is slower
-  than ``rest_speed_m_s`` (or ``max_time_s``);
+* the cluster (C1: 53 stones, 8 kg, the flume's 12 templates; ``n_stones`` reduces it for
+  tests, ``copies`` multiplies the template counts) is inserted in the hopper, falls for
+  ``fill_time_s``, settles with a temporary drag (as the flume's release box does), then the
+  walls move and the run continues until every stone within ``zone_radius_m`` of the hopper is
+  slower than ``rest_speed_m_s`` (or ``max_time_s``; ``creep_m`` in the manifest says how far
+  the heap still moved in its last 0.5 s: a rocking clump keeps the speed up, not the shape);
 * the angle of repose is measured on the final spheres by ``postproc.repose.repose_angle``
   about the inner corner of the two remaining walls (the heap's axis), over the open quadrant
-  (0-90 deg): ring envelopes of the ray-cast surface and a Theil-Sen slope.
+  (0-90 deg): the line from the top of the heap to its toe on the ring envelope of the
+  ray-cast surface.
 
 Contact: ``friction`` (stone-stone and stone-surface, as the paper's single value) and
 ``rolling_friction`` are the swept values; everything else comes from ``base_contact``, by
