@@ -9,7 +9,7 @@ STAMP   := $(VENV)/.installed
 SUDO    := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 APT     := DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get
 
-.PHONY: install system-deps demo test test-slow meshes calibrate bench campaign campaign-small clean distclean
+.PHONY: install system-deps demo test test-slow meshes calibrate bench campaign campaign-small diagnose diagnose-small clean distclean
 
 ## system-deps: LIGGGHTS (Debian's liggghts) and the GL/EGL libraries off-screen pyvista needs
 system-deps:
@@ -49,10 +49,24 @@ test-slow: install
 meshes: install
 	$(FLUME) mesh
 
-## calibrate: drop tests (Table 4) and heap tests (Table 5) -> inputs/calibrated.toml + figures
+## diagnose: model criticism on the paper's Tables 2-3, spheres baseline (campaign runs reused)
+##           -> results/diagnosis/report.{md,json} + figures
+diagnose: install
+	$(FLUME) diagnose --scenario paper --out results/diagnosis
+
+## diagnose-small: the same on synthetic data of the small scenario with a planted effect
+diagnose-small: install
+	$(FLUME) synthesize --effect rolling_friction=0.45 --scenario small --seed 7 \
+	    --out results/diagnosis-small/measured.csv --truth results/diagnosis-small/truth.json
+	$(FLUME) diagnose --measured results/diagnosis-small/measured.csv --scenario small \
+	    --out results/diagnosis-small
+
+## calibrate: drop tests (Table 4), heap tests (Table 5), drop tests again with the heap's
+##            friction (they interact) -> inputs/calibrated.toml + figures (about 30 min on 2 cores)
 calibrate: install
 	$(FLUME) calibrate drop
 	$(FLUME) calibrate heap
+	$(FLUME) calibrate drop
 
 ## campaign: the paper's 144 runs (2 clusters x 3 angles x 4 offsets x 2 shapes x 3 seeds), resumable
 ##           -> results/campaign/{runs,summary}.csv, metrics.json, figures (about 4 h on 2 cores)

@@ -180,10 +180,14 @@ class DropPlan:
         return cls(damping_ratios=(0.0, 0.3, 0.5, 0.685), n_orientations=2,
                    tolerance=0.03, max_refinements=1)
 
-    def tests(self):
+    def tests(self, base_contacts: dict | None = None):
+        """The sweep's runs; ``base_contacts`` (shape -> ContactModel) give all but the damping
+        (default Table 6)."""
         from .experiments.drop import DropTest
 
-        return [DropTest(shape=s, damping_ratio=b, no_tension=m, n_orientations=self.n_orientations)
+        base_contacts = base_contacts or {}
+        return [DropTest(shape=s, damping_ratio=b, no_tension=m, n_orientations=self.n_orientations,
+                         base_contact=base_contacts.get(s, ContactModel()))
                 for s in self.shapes for m in self.modes for b in self.damping_ratios]
 
 
@@ -405,7 +409,12 @@ def calibrate_drop(plan: DropPlan | None = None, *, store_root: Path | str = "ru
     out_dir.mkdir(parents=True, exist_ok=True)
     store_root = str(store_root)
     t0 = time.monotonic()
-    tests = plan.tests()
+    # the stones drop with the heap test's friction and rolling friction where they exist (the
+    # rolling friction changes a clump's rebound: 0.298 -> 0.322 at 0.64), so that the two
+    # calibrations agree once drop -> heap -> drop has run (make calibrate)
+    base = {s: calibrated_contact(s, path, parts=("heap",)) for s in plan.shapes}
+    tests = plan.tests(base)
+    first = {s: next(t for t in tests if t.shape == s) for s in plan.shapes}
     sweep = pd.DataFrame(run_parallel(_drop_point, [(t, store_root) for t in tests],
                                       workers=workers, desc="drop sweep"))
     sweep["stage"] = "sweep"
@@ -423,7 +432,7 @@ def calibrate_drop(plan: DropPlan | None = None, *, store_root: Path | str = "ru
         todo = [s for s in plan.shapes if s not in done]
         if not todo:
             break
-        jobs = [(tests[0].replace(shape=s, damping_ratio=beta[s], no_tension=True), store_root)
+        jobs = [(first[s].replace(damping_ratio=beta[s], no_tension=True), store_root)
                 for s in todo]
         for s, row in zip(todo, run_parallel(_drop_point, jobs, workers=workers,
                                              desc=f"drop check {it + 1}")):
@@ -463,6 +472,8 @@ def calibrate_drop(plan: DropPlan | None = None, *, store_root: Path | str = "ru
             "eq19_damping_ratio": damping_ratio_from_cor(plan.target_cor),
             "paper_damping_ratio": PAPER_DAMPING_RATIO,
             "simulated_cor_at_paper_damping_ratio": cor_at_paper,
+            "friction": base[s].friction, "rolling_friction": base[s].rolling_friction,
+            "contact_from": base[s].source,
             "drop_height_m": DROP_HEIGHT_M, "n_orientations": plan.n_orientations,
             "ensemble": f"{int(row['n_drops'])} drops: {plan.n_orientations} random "
                         f"orientations x 12 templates of C1 (seed 1, as the flume)",

@@ -9,6 +9,10 @@
                                                        the paper's grid (Tables 2-3), resumable
     flume calibrate drop|heap [--quick] [--workers N]  drop/heap-test calibration (Tables 4-5)
                                                        -> inputs/calibrated.toml, results/calibration
+    flume synthesize [--effect NAME=VALUE ...] --scenario small|paper --seed N --out FILE.csv
+                     [--truth FILE.json]               measured-like data with effects planted
+    flume diagnose --measured FILE.csv --scenario small|paper --out DIR [--causes a,b]
+                                                       what is wrong, its cause, the gain
 """
 
 from __future__ import annotations
@@ -221,7 +225,57 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="results/calibration",
                    help="tables and figures (default results/calibration)")
     p.set_defaults(func=cmd_calibrate)
+
+    p = sub.add_parser("synthesize", help="measured-like data from the pipeline with effects "
+                                          "planted (for testing the diagnosis)")
+    p.add_argument("--effect", action="append", default=[], metavar="NAME=VALUE",
+                   help="a cause switched on (repeatable); none: the baseline model")
+    p.add_argument("--scenario", default="small", help="small (reduced flume) or paper")
+    p.add_argument("--seed", type=int, default=1, help="packings and measurement noise")
+    p.add_argument("--out", required=True, help="CSV in the schema of inputs/measured")
+    p.add_argument("--truth", default=None, help="JSON with the planted effects")
+    p.add_argument("--workers", type=int, default=None)
+    p.add_argument("--store", default="runs")
+    p.set_defaults(func=cmd_synthesize)
+
+    p = sub.add_parser("diagnose", help="what the simulation gets wrong, the cause, the gain")
+    p.add_argument("--measured", default=None, help="CSV: cluster, angle_deg, offset_m, "
+                   "location, test, force_N (as inputs/measured/*.csv); default: the paper's "
+                   "Tables 2-3")
+    p.add_argument("--scenario", default="small", help="small (reduced flume) or paper")
+    p.add_argument("--out", required=True, help="report directory (report.md, report.json)")
+    p.add_argument("--causes", default=None, help="comma-separated subset of the registry")
+    p.add_argument("--workers", type=int, default=None)
+    p.add_argument("--store", default="runs")
+    p.set_defaults(func=cmd_diagnose)
     return parser
+
+
+def cmd_synthesize(a) -> int:
+    from .diagnosis import parse_effects, synthesize
+
+    effects = parse_effects(a.effect)
+    df = synthesize(effects, a.scenario, seed=a.seed, out=a.out, truth=a.truth,
+                    store_root=a.store, workers=a.workers)
+    print(f"{len(df)} tests in {df.groupby(['cluster', 'angle_deg', 'offset_m', 'location']).ngroups}"
+          f" cells -> {a.out}" + (f" (truth: {a.truth})" if a.truth else ""))
+    return 0
+
+
+def cmd_diagnose(a) -> int:
+    from .diagnosis import diagnose
+
+    causes = [c.strip() for c in a.causes.split(",")] if a.causes else None
+    rep = diagnose(a.measured, a.scenario, out_dir=a.out, causes=causes, store_root=a.store,
+                   workers=a.workers)
+    g = rep["gain"] or {}
+    print(f"discrepancy: {'yes' if rep['discrepancy_detected'] else 'no'} "
+          f"(chi2 {rep['statistic']:.1f} / {rep['dof']} cells, p = {rep['p_value']:.3g}); "
+          f"best cause: {rep['best_cause']}"
+          + (f" = {rep['ranking'][0]['estimate']}" if rep["best_cause"] else "")
+          + (f"; gain {g['before'] - g['after']:.3f} in {g['metric']}" if g else "")
+          + f"\nreport: {Path(a.out) / 'report.md'}")
+    return 0
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -91,7 +91,11 @@ class ContactModel:
     stiffness_mapping: str = "pfc_deformability"
     characteristic_velocity_m_s: float = 3.0  # hooke's v_c: order of the stones' speed at the toe
     reference_radius_m: float = 0.024      # Table 1: volume-equivalent radius of a C1 stone
-    timestep_safety: float = 30.0          # dt = t_contact / safety (>= 30 steps per contact)
+    # dt = t_contact / safety for the *shortest* contact (two lightest stones' smallest spheres;
+    # typical contacts are resolved far finer).  10 (the heap test's value): the drop COR moves
+    # by -0.010 (spheres) / -0.005 (clumps) from safety 30, and the calibration is made at this
+    # step; the flume runs 2.5-3x faster (benchmarks/results.md).
+    timestep_safety: float = 10.0
     source: str = "Table 6 (uncalibrated)"
 
     def __post_init__(self):

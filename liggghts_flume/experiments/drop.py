@@ -259,9 +259,10 @@ def write_drop_inputs(test: DropTest, run_dir: Path) -> dict:
                                                     ncol + 2, nrow + 2))
 
     # run long enough for every stone to pass its first apex (checked by the measurement);
-    # LIGGGHTS' no-tension rebound is higher than its input COR (1.8x at 0.165), hence 2x
+    # LIGGGHTS' no-tension rebound is higher than its input COR (1.8x at 0.165), and a clump
+    # with rolling friction can rebound at 0.4 from an input of 0.09, hence the floor of 0.5
     gap_time = (test.clearance_m + fall_per_step * (n + 2) + 2.4 * r_max) / v0
-    flight = v0 / g * min(1.0, max(0.3, test.expected_cor + 0.1))
+    flight = v0 / g * min(1.0, max(0.5, test.expected_cor + 0.1))
     run_time = gap_time + flight + 0.03
     run_steps = int(math.ceil(run_time / dt))
     top = test.clearance_m + fall_per_step * (n + 2) + 2.4 * r_max + test.drop_height_m * 1.05
@@ -349,8 +350,19 @@ def rebound(t: np.ndarray, z: np.ndarray, vz: np.ndarray, z_contact: float,
                 "v_rebound_m_s": 0.0, "cor_velocity": 0.0, "apex_reached": True}
     first_up = int(rising[0])
     down = after[(after > first_up) & (vz[after] <= 0.0)]
+    estimated = False
     if not len(down):
-        return {**out, "apex_reached": False}
+        # still rising at the end: a late rise (a clump rocking up on a corner, or spin turned
+        # into a hop by a second contact).  The apex is extrapolated ballistically from the
+        # last sample (an upper bound when it is still in contact); counted in the manifest.
+        if len(t) - first_up < 3:
+            return {**out, "apex_reached": False}
+        estimated = True
+        z = np.append(z, z[-1] + vz[-1] ** 2 / (2.0 * g))
+        vz = np.append(vz, 0.0)
+        t = np.append(t, t[-1] + vz[-2] / g)
+        free = np.append(free, True)
+        down = np.array([len(t) - 1])
     j = int(down[0])                           # first sample moving down again
     z_apex = float(np.max(z[i_imp:j + 1]))
     k = j - 1                                  # last rising sample
@@ -364,7 +376,7 @@ def rebound(t: np.ndarray, z: np.ndarray, vz: np.ndarray, z_contact: float,
     return {**out, "z_apex_m": z_apex, "h_rebound_m": h_r,
             "cor": math.sqrt(max(h_r, 0.0) / h_i), "v_rebound_m_s": v_r,
             "cor_velocity": max(v_r, 0.0) / v_i, "apex_reached": True,
-            "t_apex_s": float(t[j])}
+            "apex_extrapolated": estimated, "t_apex_s": float(t[j])}
 
 
 def measure_rebounds(run_dir: Path) -> pd.DataFrame:
@@ -458,6 +470,8 @@ def summarize(df: pd.DataFrame) -> dict:
             "cor_velocity_mean": float(df["cor_velocity"].mean()),
             "cor_velocity_sd": sd(df["cor_velocity"]),
             "rebounded_fraction": float(df["rebounded"].mean()),
+            "n_apex_extrapolated": int(df.get("apex_extrapolated", pd.Series(dtype=bool))
+                                       .fillna(False).astype(bool).sum()),
             "h_impact_mean_m": float(df["h_impact_m"].mean()),
             "max_horizontal_travel_m": float(df["max_horizontal_travel_m"].max()),
             "closest_approach_margin_m": gap, "n_excluded": excluded}

@@ -1,0 +1,127 @@
+"""Candidate causes of a discrepancy between simulation and measurement.
+
+Each cause is a model extension with a physical meaning and one parameter: a number within a
+range (``kind = "continuous"``) or a category (``"categorical"``).  Trying it either needs new
+LIGGGHTS runs (``needs_runs``: the cause changes the Scenario) or only post-processing of
+finished runs (it changes the pad sensor model).
+
+Adding a cause is one small module in this package: a subclass of :class:`Cause` with its
+class attributes filled in, ``apply_run`` or ``apply_sensor`` overridden, decorated with
+``@register``, and the module's name added to ``_MODULES`` below.
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+from dataclasses import dataclass, replace
+from typing import ClassVar
+
+from postproc.sensor import BASE_CAPACITY_PA, WALL_CAPACITY_PA
+
+from ...errors import FlumeInputError, check_range
+from ...scenario import Scenario
+
+
+@dataclass(frozen=True)
+class SensorSettings:
+    """The pad model applied to a finished run (see postproc.sensor.TactileSensor)."""
+
+    window_s: float = 0.01                  # averaging window of a frame (assumption: 10 ms)
+    sampling_rate_hz: float = 100.0         # frame rate (assumption, paper silent)
+    wall_capacity_pa: float = WALL_CAPACITY_PA
+    base_capacity_pa: float = BASE_CAPACITY_PA
+
+    def replace(self, **changes) -> "SensorSettings":
+        return replace(self, **changes)
+
+
+class Cause:
+    """One candidate cause.  Subclasses fill in the class attributes."""
+
+    name: ClassVar[str]
+    meaning: ClassVar[str]                    # what it stands for physically
+    parameter: ClassVar[str]                  # the parameter's name and unit
+    kind: ClassVar[str] = "continuous"        # or "categorical"
+    needs_runs: ClassVar[bool] = True         # False: post-processing only
+    lo: ClassVar[float] = math.nan            # continuous: the range searched
+    hi: ClassVar[float] = math.nan
+    log_scale: ClassVar[bool] = False         # interpolate and search in log(parameter)
+    grid_points: ClassVar[int] = 3            # values tried (with the baseline's) when fitting
+    categories: ClassVar[tuple[str, ...]] = ()
+
+    # --- values ------------------------------------------------------------------------
+    def baseline(self, scenario: Scenario, sensors: SensorSettings):
+        """The parameter's value in the baseline model."""
+        raise NotImplementedError
+
+    def check(self, value):
+        """``value`` if allowed, else FlumeInputError naming the cause and its range."""
+        if self.kind == "categorical":
+            if value not in self.categories:
+                raise FlumeInputError(self.name, value, f"one of {', '.join(self.categories)}")
+            return value
+        return check_range(self.name, value, self.lo, self.hi)
+
+    def grid(self, scenario: Scenario, sensors: SensorSettings) -> list:
+        """The values at which predictions are made: the baseline and ``grid_points`` others."""
+        base = self.baseline(scenario, sensors)
+        if self.kind == "categorical":
+            return [base] + [c for c in self.categories if c != base]
+        if self.log_scale:
+            pts = [math.exp(x) for x in _linspace(math.log(self.lo), math.log(self.hi),
+                                                  self.grid_points)]
+        else:
+            pts = _linspace(self.lo, self.hi, self.grid_points)
+        pts = [min(max(float(f"{p:.6g}"), self.lo), self.hi) for p in pts]   # exp(log) noise
+        return sorted(set([base] + [p for p in pts if not math.isclose(p, base, rel_tol=0.05)]))
+
+    # --- effects -----------------------------------------------------------------------
+    def apply_run(self, scenario: Scenario, value) -> Scenario:
+        """The Scenario with the cause at ``value`` (causes that need runs override this)."""
+        return scenario
+
+    def apply_sensor(self, sensors: SensorSettings, value) -> SensorSettings:
+        """The sensor model with the cause at ``value`` (post-processing causes override)."""
+        return sensors
+
+    def describe(self) -> dict:
+        d = {"cause": self.name, "meaning": self.meaning, "parameter": self.parameter,
+             "kind": self.kind, "needs_runs": self.needs_runs}
+        if self.kind == "categorical":
+            d["categories"] = list(self.categories)
+        else:
+            d["range"] = [self.lo, self.hi]
+        return d
+
+
+def _linspace(a: float, b: float, n: int) -> list[float]:
+    return [a] if n == 1 else [a + (b - a) * i / (n - 1) for i in range(n)]
+
+
+REGISTRY: dict[str, Cause] = {}
+
+
+def register(cls):
+    """Class decorator: add one instance of ``cls`` to the registry under ``cls.name``."""
+    if cls.name in REGISTRY:
+        raise ValueError(f"cause {cls.name!r} registered twice")
+    REGISTRY[cls.name] = cls()
+    return cls
+
+
+_MODULES = ("shape", "rolling_friction", "friction", "restitution", "bed", "sensor_window",
+            "sensor_capacity")
+for _m in _MODULES:
+    importlib.import_module(f"{__name__}.{_m}")
+
+
+def get_cause(name: str) -> Cause:
+    """The registered cause ``name``; an unknown name lists the known ones."""
+    if name not in REGISTRY:
+        raise FlumeInputError("cause", name, f"one of {', '.join(REGISTRY)}")
+    return REGISTRY[name]
+
+
+def cause_names() -> list[str]:
+    return list(REGISTRY)

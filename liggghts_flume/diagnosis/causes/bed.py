@@ -1,0 +1,21 @@
+"""``bed``: the flume's surface, the paper's perforated ebonite sheet (202 holes of 5 cm that
+catch and tip stones) or a smooth bed.  Needs new runs."""
+
+import dataclasses
+
+from . import Cause, register
+
+
+@register
+class Bed(Cause):
+    name = "bed"
+    meaning = "flume lining: perforated sheet or smooth bed"
+    parameter = "bed (category)"
+    kind = "categorical"
+    categories = ("perforated", "smooth")
+
+    def baseline(self, scenario, sensors):
+        return scenario.flume.bed
+
+    def apply_run(self, scenario, value):
+        return scenario.replace(flume=dataclasses.replace(scenario.flume, bed=self.check(value)))

@@ -1,0 +1,22 @@
+"""``restitution``: the restitution input of stone-surface contacts (LIGGGHTS
+``coefficientRestitution`` for the stone-wall type pair): how much of the normal velocity a
+stone keeps when it lands on the flume, the run-out or the wall.  Needs new runs."""
+
+import dataclasses
+
+from . import Cause, register
+
+
+@register
+class WallRestitution(Cause):
+    name = "restitution"
+    meaning = "stone-surface coefficient of restitution (LIGGGHTS input; no-tension mode)"
+    parameter = "stone-surface restitution input (-)"
+    lo, hi = 0.06, 0.7       # LIGGGHTS' hooke needs an input above ~0.05
+
+    def baseline(self, scenario, sensors):
+        return float(scenario.contact.wall_restitution_input)
+
+    def apply_run(self, scenario, value):
+        c = dataclasses.replace(scenario.contact, wall_restitution=float(self.check(value)))
+        return scenario.replace(contact=c)

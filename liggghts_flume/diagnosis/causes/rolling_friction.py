@@ -1,0 +1,22 @@
+"""``rolling_friction``: rolling resistance (LIGGGHTS ``epsd2``, coefficient mu_r, -) of every
+contact.  A sphere on a slope of angle theta stops rolling when tan(theta) < ~mu_r: the knob
+for spheres that roll too far on gentle slopes.  Needs new runs."""
+
+import dataclasses
+
+from . import Cause, register
+
+
+@register
+class RollingFriction(Cause):
+    name = "rolling_friction"
+    meaning = "rolling resistance of the stones (epsd2), stone-stone and stone-surface"
+    parameter = "coefficient of rolling friction mu_r (-)"
+    lo, hi = 0.0, 0.6
+
+    def baseline(self, scenario, sensors):
+        return float(scenario.contact.rolling_friction)
+
+    def apply_run(self, scenario, value):
+        c = dataclasses.replace(scenario.contact, rolling_friction=float(self.check(value)))
+        return scenario.replace(contact=c)

@@ -1,0 +1,77 @@
+"""Runs and observations: what the model predicts for each measured cell.
+
+An *observation* is the sensed peak force (N) of one finished run on the wall pad and on the
+landing pad before the wall (``base_pad_wall``), for a given sensor model.  Runs come from
+the run store (a finished run is reused, never recomputed); missing ones run in a process
+pool, one LIGGGHTS per worker, with a progress bar.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+from typing import Sequence
+
+from tqdm import tqdm
+
+from ..campaign.execute import LocalPool
+from ..errors import SolverFailed
+from ..runstore import RunStore
+from ..scenario import Scenario
+from .causes import SensorSettings
+
+LOCATION_PAD = {"wall": "wall_pad", "base": "base_pad_wall"}
+
+
+def observe(run_dir: Path | str, sensors: Sequence[SensorSettings]) -> list[dict]:
+    """Sensed peaks of one run for each sensor model: [{"wall": N, "base": N or nan}, ...]."""
+    from postproc.run import FlumeRunResult
+    from postproc.sensor import TactileSensor
+
+    result = FlumeRunResult(run_dir)
+    out = []
+    for s in sensors:
+        row = {}
+        for loc, pad in LOCATION_PAD.items():
+            if pad not in result.pads:
+                row[loc] = math.nan
+                continue
+            cap = s.wall_capacity_pa if loc == "wall" else s.base_capacity_pa
+            sensor = TactileSensor(capacity_pa=cap, sampling_rate_hz=s.sampling_rate_hz,
+                                   window_s=s.window_s)
+            row[loc] = float(result.sense(pad, sensor).peak_N)
+        out.append(row)
+    return out
+
+
+def _task(scenario: Scenario, store_root: str, sensors: tuple[SensorSettings, ...]) -> dict:
+    """Worker: run (or reuse) one flume run and observe it under each sensor model."""
+    from ..experiments.flume import run_flume
+
+    rec = run_flume(scenario, store=RunStore(store_root), progress=False)
+    if rec.manifest.get("n_stones_lost", 0):
+        raise SolverFailed(f"{rec.manifest['n_stones_lost']} stones lost", rec.path)
+    return {"run_dir": str(rec.path), "observations": observe(rec.path, sensors),
+            "wallclock_s": rec.manifest.get("wallclock_s")}
+
+
+def run_and_observe(jobs: list[tuple[Scenario, tuple[SensorSettings, ...]]], *,
+                    store_root: str = "runs", workers: int | None = None,
+                    desc: str = "diagnosis runs") -> list[dict]:
+    """``_task`` for every (scenario, sensor models) job, in order; a failure raises after the
+    other jobs have finished (their runs are kept in the store)."""
+    workers = workers or max(1, os.cpu_count() or 1)
+    results: list[dict | None] = [None] * len(jobs)
+    errors = []
+    calls = [(sc, store_root, tuple(sens)) for sc, sens in jobs]
+    with tqdm(total=len(calls), desc=desc, unit="run") as bar:
+        for i, res, err in LocalPool(workers).map_unordered(_task, calls):
+            if err is not None:
+                errors.append((i, err))
+            results[i] = res
+            bar.update(1)
+    if errors:
+        i, err = errors[0]
+        raise err
+    return results

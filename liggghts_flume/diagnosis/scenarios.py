@@ -1,0 +1,76 @@
+"""Where a diagnosis looks: the configurations, the baseline model and the seeds.
+
+``small``: a reduced flume (10 C1 stones as spheres, a 0.8 m chute) at 30, 45 and 60 deg with
+the wall at the toe and 0.25 m from it -- 6 configurations, 9 measured cells (the wall in
+each, the landing pad before the wall where there is one), about 5-10 s a run: fast enough to
+diagnose in CI.  ``paper``: the flume of the paper and the 42 measured cells of Tables 2-3,
+with the campaign's runs as the baseline (the same Scenarios, so the same run directories).
+
+Held-out folds: ``small`` holds out wall offsets (fit at x = 0, judge at x = 0.25 m, and back);
+``paper`` holds out clusters (fit on C1, judge on C2, and back).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+from ..errors import FlumeInputError
+from ..geometry import Flume
+from ..scenario import RunControl, Scenario
+from .causes import SensorSettings
+
+
+@dataclass(frozen=True)
+class DiagnosisScenario:
+    name: str
+    base: Scenario                              # the baseline model (spheres, calibrated)
+    configurations: tuple[tuple[str, float, float], ...]   # (cluster, angle_deg, offset_m)
+    seeds: tuple[int, ...] = (1, 2, 3)          # baseline runs per configuration
+    variant_seeds: tuple[int, ...] = (1,)       # runs per configuration of another value
+    fold_by: str = "offset_m"                   # held-out folds: the values of this key
+    sensors: SensorSettings = SensorSettings()
+
+    def scenario(self, cluster: str, angle_deg: float, offset_m: float, seed: int) -> Scenario:
+        flume = dataclasses.replace(self.base.flume, slope_angle_deg=float(angle_deg),
+                                    wall_offset_m=float(offset_m))
+        return self.base.replace(flume=flume, cluster=cluster, seed=int(seed))
+
+    def locations(self, offset_m: float) -> tuple[str, ...]:
+        """Measured locations of a configuration: the wall, and the landing pad before it
+        where the wall stands off the toe (Table 3 has no x = 0 rows)."""
+        return ("wall", "base") if offset_m > 0 else ("wall",)
+
+    def cells(self) -> list[tuple[str, float, float, str]]:
+        return [(c, a, o, loc) for c, a, o in self.configurations for loc in self.locations(o)]
+
+    def synthetic_seeds(self, seed: int) -> tuple[int, int, int]:
+        """The packings of a synthetic data set's three tests: never the baseline's seeds."""
+        return tuple(1000 * (seed + 1) + k for k in (1, 2, 3))
+
+
+def _small() -> DiagnosisScenario:
+    base = Scenario(
+        flume=Flume(slope_length_m=0.8, box_length_m=0.3, base_pad_length_m=0.10),
+        cluster="C1", shape="spheres", n_stones=10,
+        control=RunControl(settle_time_s=0.3, max_time_s=1.5, min_time_s=0.5,
+                           quench_time_s=0.05))
+    configs = tuple(("C1", a, o) for a in (30.0, 45.0, 60.0) for o in (0.0, 0.25))
+    return DiagnosisScenario("small", base, configs)
+
+
+def _paper() -> DiagnosisScenario:
+    from ..campaign.grid import ANGLES_DEG, CLUSTERS, OFFSETS_M
+
+    base = Scenario(shape="spheres")
+    configs = tuple((c, a, o) for c in CLUSTERS for a in ANGLES_DEG for o in OFFSETS_M)
+    return DiagnosisScenario("paper", base, configs, fold_by="cluster")
+
+
+SCENARIOS = {"small": _small, "paper": _paper}
+
+
+def get_scenario(name: str) -> DiagnosisScenario:
+    if name not in SCENARIOS:
+        raise FlumeInputError("scenario", name, f"one of {', '.join(SCENARIOS)}")
+    return SCENARIOS[name]()

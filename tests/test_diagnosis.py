@@ -1,0 +1,227 @@
+"""Model criticism: the registry, the statistics on known curves, bad input, and -- with
+LIGGGHTS -- effects hidden in synthetic data that the diagnosis must find.
+
+The hidden-effect tests pick each planted value with a seeded generator from a list the
+diagnosis never sees; only the CSV goes to ``diagnose``.  The small scenario's runs are
+shared by the tests of one session (one run store), as a user's repeated diagnoses would.
+"""
+
+import json
+import math
+import random
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from liggghts_flume.diagnosis import (REGISTRY, diagnose, get_cause, get_scenario,
+                                      parse_effects, read_measured, synthesize)
+from liggghts_flume.diagnosis import stats
+from liggghts_flume.errors import FlumeInputError, ReadError
+
+REPO = Path(__file__).resolve().parent.parent
+needs_liggghts = [pytest.mark.liggghts,
+                  pytest.mark.skipif(shutil.which("liggghts") is None,
+                                     reason="LIGGGHTS not installed (make system-deps)")]
+REQUIRED = ("shape", "rolling_friction", "friction", "restitution", "bed", "sensor_window",
+            "sensor_capacity")
+
+
+# --- registry and input ----------------------------------------------------------------
+
+def test_registry_has_the_required_causes_each_described():
+    assert set(REQUIRED) <= set(REGISTRY)
+    for name in REQUIRED:
+        d = get_cause(name).describe()
+        assert d["cause"] == name and d["meaning"] and d["parameter"]
+        assert isinstance(d["needs_runs"], bool)
+    assert not get_cause("sensor_window").needs_runs and get_cause("rolling_friction").needs_runs
+
+
+def test_unknown_cause_lists_the_known_ones():
+    with pytest.raises(FlumeInputError) as e:
+        get_cause("humidity")
+    for name in REQUIRED:
+        assert name in str(e.value)
+
+
+@pytest.mark.parametrize("item, words", [
+    ("rolling_friction", "NAME=VALUE"), ("rolling_friction=-0.1", "[0, 0.6]"),
+    ("bed=glass", "perforated, smooth"), ("sensor_window=abc", "a number")])
+def test_bad_effects_are_refused_with_what_is_allowed(item, words):
+    with pytest.raises(FlumeInputError) as e:
+        parse_effects([item])
+    assert words in str(e.value)
+
+
+def test_effects_parse_to_checked_values():
+    assert parse_effects(["rolling_friction=0.3", "bed=smooth"]) == {
+        "rolling_friction": 0.3, "bed": "smooth"}
+
+
+def test_a_cause_changes_the_scenario_or_the_sensor_only():
+    sc = get_scenario("small")
+    s = sc.scenario("C1", 30.0, 0.25, 1)
+    assert get_cause("rolling_friction").apply_run(s, 0.4).contact.rolling_friction == 0.4
+    assert get_cause("friction").apply_run(s, 0.7).contact.wall_friction_input == 0.7
+    assert get_cause("friction").apply_run(s, 0.7).contact.friction == s.contact.friction
+    assert get_cause("bed").apply_run(s, "smooth").flume.bed == "smooth"
+    assert get_cause("shape").apply_run(s, "clumps").shape == "clumps"
+    assert get_cause("sensor_window").apply_run(s, 0.05) == s
+    w = get_cause("sensor_window").apply_sensor(sc.sensors, 0.05)
+    assert w.window_s == 0.05
+    c = get_cause("sensor_capacity").apply_sensor(sc.sensors, 100.0)
+    assert c.wall_capacity_pa == 100e3 and c.base_capacity_pa == pytest.approx(40e3)
+
+
+def _write(path, rows, header="cluster,angle_deg,offset_m,location,test,force_N"):
+    path.write_text(header + "\n" + "\n".join(rows) + "\n")
+    return path
+
+
+def _small_rows(force=50.0, tests=3):
+    sc = get_scenario("small")
+    return [f"{c},{a:g},{o:g},{loc},{t},{force * (1 + 0.05 * t):.2f}"
+            for c, a, o, loc in sc.cells() for t in range(1, tests + 1)]
+
+
+@pytest.mark.parametrize("case, words", [
+    ("missing", "missing column"), ("cluster", "C3"), ("negative", "force >= 0"),
+    ("single", "single test"), ("cell", "not a configuration")])
+def test_bad_measured_csv_is_refused(tmp_path, case, words):
+    sc = get_scenario("small")
+    rows = _small_rows()
+    header = "cluster,angle_deg,offset_m,location,test,force_N"
+    if case == "missing":
+        header = "cluster,angle_deg,offset_m,location,force_N"
+        rows = [",".join(r.split(",")[:4] + r.split(",")[5:]) for r in rows]
+    elif case == "cluster":
+        rows[0] = rows[0].replace("C1", "C3", 1)
+    elif case == "negative":
+        rows[0] = rows[0].rsplit(",", 1)[0] + ",-5.0"
+    elif case == "single":
+        rows = _small_rows(tests=1)
+    elif case == "cell":
+        rows.append("C1,50,0.25,wall,1,10.0")
+        rows.append("C1,50,0.25,wall,2,11.0")
+    path = _write(tmp_path / "m.csv", rows, header)
+    with pytest.raises(ReadError) as e:
+        read_measured(path, sc)
+    assert words in str(e.value)
+
+
+# --- statistics on known curves (no LIGGGHTS) -----------------------------------------
+
+def _linear_world(theta_true, n_cells=12, s_lab=0.1, s_seed=0.1, seed=0):
+    """Predictions linear in theta with cell-specific slopes; data at theta_true + noise."""
+    rng = np.random.default_rng(seed)
+    slopes = rng.uniform(-2.0, 2.0, n_cells)
+    values = [0.0, 0.25, 0.5, 0.75, 1.0]
+    mu0 = rng.uniform(2.0, 5.0, n_cells)
+    mu = np.array([mu0 + slopes * v for v in values])
+    n = np.full_like(mu, 3.0)
+    p = stats.Predictions("x", "continuous", values, mu, n, baseline_index=1)
+    sd = math.sqrt(s_lab ** 2 / 3 + s_seed ** 2 / 3)
+    y = mu0 + slopes * theta_true + rng.normal(0, sd, n_cells)
+    folds = np.array([0, 1] * (n_cells // 2))
+    data = stats.Data(y, np.full(n_cells, 3.0), s_lab ** 2, s_seed ** 2, folds)
+    base = stats.Predictions("baseline", "categorical", ["baseline"], mu[1][None, :],
+                             n[1][None, :])
+    return data, p, base
+
+
+def test_fit_recovers_a_parameter_between_grid_values_with_an_interval():
+    data, p, base = _linear_world(0.62)
+    f = stats.fit(data, p)
+    assert f.estimate == pytest.approx(0.62, abs=0.05)
+    assert f.ci[0] <= 0.62 <= f.ci[1] and f.ci[1] - f.ci[0] < 0.2
+
+
+def test_discrepancy_test_has_its_nominal_false_alarm_rate_and_finds_an_effect():
+    # data from the baseline itself: p < 0.05 in about 5 % of 400 worlds
+    p_none = [stats.discrepancy(*_linear_world(0.25, seed=k)[::2])["p_value"]
+              for k in range(400)]
+    assert 0.025 < np.mean(np.array(p_none) < 0.05) < 0.08
+    data, p, base = _linear_world(0.9, seed=1)
+    assert stats.discrepancy(data, base)["p_value"] < 1e-6
+
+
+def test_held_out_gain_is_positive_for_the_true_cause():
+    data, p, base = _linear_world(0.9, seed=2)
+    res, fits = stats.held_out(data, p)
+    before = stats.rms(data.y - base.mu[0])
+    assert stats.rms(res) < 0.5 * before
+    lo, hi = stats.bootstrap_gain(data, base, p, n_boot=100)
+    assert 0.0 < lo <= hi
+
+
+def test_pooled_variance_of_groups():
+    v, dof = stats.pooled_variance([np.array([1.0, 3.0]), np.array([2.0, 2.0, 2.0])])
+    assert dof == 3 and v == pytest.approx(2.0 / 3.0)
+
+
+# --- hidden effects (real LIGGGHTS on the small scenario) -----------------------------
+
+# the values a planted effect is drawn from; the diagnosis sees only the CSV
+HIDDEN = {
+    "rolling_friction": (0.40, 0.45, 0.50),      # needs new runs (baseline: calibrated 0.18)
+    "sensor_window": (0.03, 0.04, 0.05),         # post-processing only (baseline 0.01 s)
+    "sensor_capacity": (60.0, 80.0, 100.0),      # post-processing only (baseline 345 kPa)
+}
+# tolerance on the recovered value: relative
+TOLERANCE = {"rolling_friction": 0.25, "sensor_window": 0.35, "sensor_capacity": 0.35}
+
+
+def hidden_value(cause: str) -> float:
+    return random.Random(f"liggghts-flume hidden {cause}").choice(HIDDEN[cause])
+
+
+@pytest.fixture(scope="module")
+def diag_store(tmp_path_factory):
+    return str(tmp_path_factory.mktemp("diagnosis-runs"))
+
+
+def _cli(*args):
+    return subprocess.run([sys.executable, "-m", "liggghts_flume.cli", *args], cwd=REPO,
+                          capture_output=True, text=True, timeout=3000)
+
+
+@pytest.mark.parametrize("cause", list(HIDDEN))
+def test_a_hidden_effect_is_found(cause, diag_store, tmp_path):
+    value = hidden_value(cause)
+    csv, truth, out = tmp_path / "measured.csv", tmp_path / "truth.json", tmp_path / "report"
+    r = _cli("synthesize", "--effect", f"{cause}={value}", "--scenario", "small", "--seed", "7",
+             "--out", str(csv), "--truth", str(truth), "--store", diag_store)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert cause not in csv.read_text() and json.loads(truth.read_text())["effects"] == {
+        cause: value}
+    r = _cli("diagnose", "--measured", str(csv), "--scenario", "small", "--out", str(out),
+             "--store", diag_store)
+    assert r.returncode == 0, r.stderr[-2000:]
+    rep = json.loads((out / "report.json").read_text())
+    assert (out / "report.md").is_file() and (out / "residuals.png").is_file()
+    assert rep["discrepancy_detected"] and rep["p_value"] < 0.05
+    assert rep["best_cause"] == cause, rep["ranking"][:3]
+    top = rep["ranking"][0]
+    assert top["estimate"] == pytest.approx(value, rel=TOLERANCE[cause])
+    assert rep["gain"]["before"] > rep["gain"]["after"] and rep["gain"]["ci"][0] > 0.0
+
+
+for _t in (test_a_hidden_effect_is_found,):
+    for _m in needs_liggghts:
+        _m(_t)
+
+
+@pytest.mark.liggghts
+@pytest.mark.skipif(shutil.which("liggghts") is None, reason="LIGGGHTS not installed")
+def test_nothing_planted_gives_no_significant_discrepancy(diag_store, tmp_path):
+    csv, out = tmp_path / "measured.csv", tmp_path / "report"
+    synthesize({}, "small", seed=11, out=csv, store_root=diag_store)
+    rep = diagnose(csv, "small", out_dir=out, store_root=diag_store)
+    assert not rep["discrepancy_detected"] and rep["p_value"] >= 0.05
+    assert rep["best_cause"] is None
+    assert "No significant discrepancy" in (out / "report.md").read_text()
