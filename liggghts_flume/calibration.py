@@ -32,7 +32,8 @@ from functools import lru_cache
 from pathlib import Path
 
 from .contact import ContactModel, cor_from_damping_ratio, damping_ratio_from_cor
-from .errors import FlumeInputError, ReadError, check_choice, check_int, check_range
+from .errors import (FlumeInputError, ReadError, SolverFailed, check_choice, check_int,
+                     check_range)
 
 ROOT = Path(__file__).resolve().parent.parent
 CALIBRATED_PATH = ROOT / "inputs" / "calibrated.toml"
@@ -312,7 +313,15 @@ def _heap_point(job) -> dict:
 
     test, store_root = job
     t0 = _utc_now()
-    rec = run_heap(test, store=RunStore(store_root))
+    try:
+        rec = run_heap(test, store=RunStore(store_root))
+    except SolverFailed as err:
+        # one heap that LIGGGHTS cannot finish (a sphere ejected from the domain) is a failed
+        # point of the table, not the end of the calibration; it is counted in the file
+        return {"shape": test.shape, "friction": test.friction,
+                "rolling_friction": test.rolling_friction, "seed": test.seed,
+                "repose_deg": math.nan, "at_rest": False, "cached": False, "run_dir": "",
+                "failed": (err.error_line or str(err))[:300]}
     m = rec.manifest
     try:        # measured again from the final spheres: the method may be newer than the run
         r = measure_heap(rec.path, toe_height_m=m["median_d_eq_m"]).to_dict()
@@ -601,7 +610,8 @@ def calibrate_heap(plan: HeapPlan | None = None, *, store_root: Path | str = "ru
     def means(shape, stage, var):
         c = table[(table["shape"] == shape) & (table["stage"] == stage)]
         g = c.groupby(var)["repose_deg"].agg(["mean", "count"])
-        return [(float(x), float(r["mean"]), float(r["count"])) for x, r in g.iterrows()]
+        return [(float(x), float(r["mean"]), float(r["count"])) for x, r in g.iterrows()
+                if r["count"] > 0]                  # a point whose heaps all failed: none
 
     # 2. what to calibrate: the friction if its sweep brackets the target, else the rolling
     # friction at the paper's friction; else the closest sweep point (flagged)
@@ -718,10 +728,13 @@ def calibrate_heap(plan: HeapPlan | None = None, *, store_root: Path | str = "ru
             "sweep": [[float(v) for v in p] for p in sorted(c["points"])],
             "sweep_columns": [c["var"], "mean_repose_deg", "heaps"],
             "all_at_rest": bool(rows["at_rest"].all()),
+            "failed_heaps": int(rows["failed"].notna().sum()) if "failed" in rows else 0,
+            "failed_sweep_heaps": int(table.loc[table["shape"] == s, "failed"].notna().sum())
+            if "failed" in table else 0,
             "max_creep_m": float(rows["creep_m"].max()),
             "method": "postproc/repose.py: line from the heap's top to its toe on the ring "
                       "envelope of the ray-cast surface about the hopper's inner corner, 0-90 deg",
-            "run_dirs": [_rel(p) for p in rows["run_dir"]],
+            "run_dirs": [_rel(p) for p in rows["run_dir"] if p],
             "liggghts_version": version, "date": today,
         }
         if c["var"] == "rolling_friction":

@@ -13,6 +13,7 @@ class RollingFriction(Cause):
     meaning = "rolling resistance of the stones (epsd2), stone-stone and stone-surface"
     parameter = "coefficient of rolling friction mu_r (-)"
     lo, hi = 0.0, 0.6
+    grid_points = 6          # the effect has a threshold (tan of the slope): 0.12 apart
 
     def baseline(self, scenario, sensors):
         return float(scenario.contact.rolling_friction)
