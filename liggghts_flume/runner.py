@@ -110,7 +110,8 @@ def execute(run_dir: Path, deck: str = "in.liggghts", *, profile: Profile | None
                               "[{elapsed}<{remaining}]")
     start = time.monotonic()
     proc = subprocess.Popen(cmd, cwd=run_dir, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                            text=True, bufsize=1)
+                            text=True, bufsize=1, errors="replace")   # LIGGGHTS may print
+    # a stray non-UTF-8 byte (seen: 0x93 in a run's screen output); it must not kill the reader
     reader = _ProgressReader(proc.stdout, bar, time_columns or {"v_t_release": 0.0})
     reader.start()
     try:

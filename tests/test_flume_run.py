@@ -23,8 +23,10 @@ pytestmark = [pytest.mark.liggghts,
 def finished(tmp_path_factory):
     store = RunStore(tmp_path_factory.mktemp("runs"))
     # Table 6 explicitly: the machinery checks must not depend on inputs/calibrated.toml
-    # (with its clump rolling friction of 0.76 these stones stop before the wall)
-    scenario = reduced_scenario(contact=ContactModel())
+    # (with its clump rolling friction of 0.76 these stones stop before the wall).  30 steps per
+    # shortest contact, not the default 10: at 10 the settled pile on the base pads reads 2.5 %
+    # below its weight (8.66 vs 8.88 N, 2026-12-12), outside the 2 % this statics check holds
+    scenario = reduced_scenario(contact=ContactModel(timestep_safety=30.0))
     record = run_flume(scenario, store=store, progress=False)
     return scenario, store, record, FlumeRunResult(record.path)
 

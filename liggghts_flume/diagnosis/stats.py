@@ -12,9 +12,9 @@ cell has only 2 degrees of freedom); ``s_seed`` is the scatter of a single run b
 the interpolation's sum of squared weights over n_runs between grid values.
 
 * discrepancy: chi^2 = sum of squared standardized baseline residuals against chi^2(n cells);
-* fit: each cause's parameter minimizes chi^2 (a scan of the interpolated predictions, then
-  ``scipy.optimize.minimize_scalar`` in the best bracket); its 95 % interval is where chi^2
-  is within 3.84 of the minimum; AIC = chi^2_min + 2 (one parameter; the baseline has 0);
+* fit: each cause's parameter from the likelihood exp(-chi^2/2) on a fine scan of its
+  interpolated predictions (flat prior in the parameter, or its log): the mean and the
+  2.5-97.5 % quantiles; AIC = chi^2_min + 2 (one parameter; the baseline has 0);
 * held out: the parameter is fitted on one fold of cells and scored on the other (and back);
   the score is the held-out RMS of log residuals;
 * gain: held-out RMS of the baseline minus that of the extended model, with a bootstrap
@@ -139,31 +139,41 @@ class Fit:
 
 
 def fit(data: Data, p: Predictions, cells=slice(None), *, profile: bool = False) -> Fit:
+    """Fit one cause's parameter on ``cells``.
+
+    Categorical: the category of least chi^2.  Continuous: the likelihood exp(-chi^2/2) on a
+    fine scan of the search coordinate (the parameter, or its log) with a flat prior there;
+    the estimate is its mean and the interval its 2.5-97.5 % quantiles.  The mean, not the
+    minimum: where the predictions saturate (stones that stop before the wall whatever the
+    rolling friction above ~0.45) the likelihood is flat and its minimum lands anywhere on the
+    plateau.  ``chi2_min`` is the scan's minimum refined by ``minimize_scalar`` (for AIC).
+    """
     cand = p.candidates()
-    vals = [chi2(data, p, v, cells) for v in cand]
+    vals = np.array([chi2(data, p, v, cells) for v in cand])
     k = int(np.argmin(vals))
-    best, best_chi2 = cand[k], vals[k]
-    if p.kind == "continuous" and len(cand) > 2:
+    best, best_chi2 = cand[k], float(vals[k])
+    if p.kind == "categorical":
+        return Fit(best, best_chi2, None, list(zip(cand, vals.tolist())) if profile else [])
+    if len(cand) > 2:
         lo, hi = cand[max(k - 1, 0)], cand[min(k + 1, len(cand) - 1)]
         if hi > lo:
-            if p.log_scale:
-                r = optimize.minimize_scalar(lambda x: chi2(data, p, math.exp(x), cells),
-                                             bounds=(math.log(lo), math.log(hi)),
-                                             method="bounded", options={"xatol": 1e-4})
-                x = math.exp(r.x)
-            else:
-                r = optimize.minimize_scalar(lambda x: chi2(data, p, x, cells), bounds=(lo, hi),
-                                             method="bounded", options={"xatol": 1e-5})
-                x = float(r.x)
-            if r.fun < best_chi2:
-                best, best_chi2 = x, float(r.fun)
-    ci = None
-    if p.kind == "continuous":
-        inside = [v for v, c in zip(cand, vals) if c <= best_chi2 + 3.84]
-        ci = [float(min(inside + [best])), float(max(inside + [best]))]
-        best = float(best)
-    return Fit(best, float(best_chi2), ci,
-               list(zip(cand, vals)) if profile else [])
+            to_v = math.exp if p.log_scale else float
+            r = optimize.minimize_scalar(
+                lambda x: chi2(data, p, to_v(x), cells),
+                bounds=((math.log(lo), math.log(hi)) if p.log_scale else (lo, hi)),
+                method="bounded", options={"xatol": 1e-5})
+            best_chi2 = min(best_chi2, float(r.fun))
+    x = p._x(cand)
+    w = np.exp(-0.5 * (vals - vals.min()))
+    dx = np.gradient(x) if x.size > 1 else np.ones(1)
+    mass = w * dx
+    mass = mass / mass.sum()
+    cdf = np.cumsum(mass)
+    mean_x = float(np.sum(mass * x))
+    q = [float(x[min(np.searchsorted(cdf, a), x.size - 1)]) for a in (0.025, 0.975)]
+    back = (lambda v: float(math.exp(v))) if p.log_scale else float
+    return Fit(back(mean_x), best_chi2, [back(q[0]), back(q[1])],
+               list(zip(cand, vals.tolist())) if profile else [])
 
 
 def discrepancy(data: Data, baseline: Predictions) -> dict:
