@@ -9,7 +9,7 @@ STAMP   := $(VENV)/.installed
 SUDO    := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 APT     := DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get
 
-.PHONY: install system-deps demo test test-slow meshes calibrate bench campaign campaign-small diagnose diagnose-small clean distclean
+.PHONY: install system-deps demo test test-diagnosis test-slow meshes calibrate bench campaign campaign-small diagnose diagnose-small clean distclean
 
 ## system-deps: LIGGGHTS (Debian's liggghts) and the GL/EGL libraries off-screen pyvista needs
 system-deps:
@@ -41,9 +41,13 @@ demo: install
 test: install
 	$(VENV)/bin/pytest -q
 
-## test-slow: the slow tier as well
+## test-diagnosis: the hidden-effect tests of the model criticism (CI runs them after make test)
+test-diagnosis: install
+	$(VENV)/bin/pytest -q -m diagnosis
+
+## test-slow: every tier
 test-slow: install
-	$(VENV)/bin/pytest -q -m "slow or not slow"
+	$(VENV)/bin/pytest -q -m "slow or diagnosis or not slow"
 
 ## meshes: STL files of the default flume in meshes/<case>/
 meshes: install

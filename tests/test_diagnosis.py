@@ -24,7 +24,7 @@ from liggghts_flume.diagnosis import stats
 from liggghts_flume.errors import FlumeInputError, ReadError
 
 REPO = Path(__file__).resolve().parent.parent
-needs_liggghts = [pytest.mark.liggghts,
+needs_liggghts = [pytest.mark.liggghts, pytest.mark.diagnosis,
                   pytest.mark.skipif(shutil.which("liggghts") is None,
                                      reason="LIGGGHTS not installed (make system-deps)")]
 REQUIRED = ("shape", "rolling_friction", "friction", "restitution", "bed", "sensor_window",
@@ -225,6 +225,7 @@ for _t in (test_a_hidden_effect_is_found,):
 
 
 @pytest.mark.liggghts
+@pytest.mark.diagnosis
 @pytest.mark.skipif(shutil.which("liggghts") is None, reason="LIGGGHTS not installed")
 def test_nothing_planted_gives_no_significant_discrepancy(diag_store, tmp_path):
     csv, out = tmp_path / "measured.csv", tmp_path / "report"
