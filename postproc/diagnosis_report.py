@@ -175,6 +175,9 @@ def write_report(report: dict, cells: pd.DataFrame, preds: dict, ranking: list[d
                   json.dumps(report["evidence"], indent=1, default=_json_default), "```"]
     lines += ["", f"Runs: {report['runs']} ({report['runs_wallclock_s']} s incl. reuse); "
               f"total {report['wallclock_s']} s.", ""]
+    for f in report.get("failed_runs", []):
+        lines.append(f"- failed run, its value left out of the fit: {f['cause']} = "
+                     f"{_fmt(f['value'])} at {f['configuration']} seed {f['seed']}: {f['error']}")
     for k, f in figs.items():
         lines.append(f"![{k}]({f})")
     _atomic(out_dir / "report.md", "\n".join(lines) + "\n")

@@ -96,13 +96,26 @@ def diagnose(measured_path, scenario: str | DiagnosisScenario = "small", *,
                 for seed in sc.variant_seeds:
                     jobs.append((c.apply_run(sc.scenario(*cfg, seed), v), (sc.sensors,)))
                     keys.append((c.name, v, cfg, seed))
-    # identical Scenarios (a cause's value that equals another's) run once
-    results = run_and_observe(jobs, store_root=store_root, workers=workers)
+    # a variant run that LIGGGHTS cannot finish (a stone thrown out of the domain) removes
+    # that value from its cause's grid, and is reported; a failed baseline run is an error
+    failures: list = []
+    results = run_and_observe(jobs, store_root=store_root, workers=workers, failures=failures)
     t_runs = time.monotonic() - t0
+    failed_values, failed_runs = set(), []
+    for i, err in failures:
+        kind, v, cfg, seed = keys[i]
+        if kind == "baseline":
+            raise err
+        failed_values.add((kind, v))
+        failed_runs.append({"cause": kind, "value": v, "configuration": list(cfg), "seed": seed,
+                            "error": str(getattr(err, "error_line", None) or err)[:300],
+                            "run_dir": str(getattr(err, "run_dir", "") or "")})
 
     obs = {}          # (kind, value, cfg) -> list of observation dicts over seeds
     run_dirs = {}
     for key, res in zip(keys, results):
+        if res is None:
+            continue
         kind, v, cfg, seed = key
         obs.setdefault((kind, v, cfg), []).append(res["observations"])
         run_dirs.setdefault((kind, v, cfg), []).append(res["run_dir"])
@@ -126,7 +139,7 @@ def diagnose(measured_path, scenario: str | DiagnosisScenario = "small", *,
     preds = {}
     for c in cause_objs:
         base_v = c.baseline(sc.base, sc.sensors)
-        values = c.grid(sc.base, sc.sensors)
+        values = [v for v in c.grid(sc.base, sc.sensors) if (c.name, v) not in failed_values]
         mu, n = [], []
         for v in values:
             if c.needs_runs and v != base_v:
@@ -198,7 +211,8 @@ def diagnose(measured_path, scenario: str | DiagnosisScenario = "small", *,
         "ranking": [{k: v for k, v in r.items() if k != "profile"} for r in ranking],
         "best_cause": best, "gain": gain,
         "causes": [c.describe() for c in cause_objs],
-        "runs": len(jobs), "wallclock_s": round(time.monotonic() - t0, 1),
+        "runs": len(jobs), "failed_runs": failed_runs,
+        "wallclock_s": round(time.monotonic() - t0, 1),
         "runs_wallclock_s": round(t_runs, 1),
     }
     if best is not None:

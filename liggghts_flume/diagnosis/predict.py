@@ -58,9 +58,10 @@ def _task(scenario: Scenario, store_root: str, sensors: tuple[SensorSettings, ..
 
 def run_and_observe(jobs: list[tuple[Scenario, tuple[SensorSettings, ...]]], *,
                     store_root: str = "runs", workers: int | None = None,
-                    desc: str = "diagnosis runs") -> list[dict]:
-    """``_task`` for every (scenario, sensor models) job, in order; a failure raises after the
-    other jobs have finished (their runs are kept in the store)."""
+                    desc: str = "diagnosis runs", failures: list | None = None) -> list[dict]:
+    """``_task`` for every (scenario, sensor models) job, in order.  A failed run raises after
+    the other jobs have finished (their runs are kept in the store) -- unless ``failures`` is
+    a list: then its entry is None and ``(index, exception)`` is appended there."""
     workers = workers or max(1, os.cpu_count() or 1)
     results: list[dict | None] = [None] * len(jobs)
     errors = []
@@ -71,7 +72,9 @@ def run_and_observe(jobs: list[tuple[Scenario, tuple[SensorSettings, ...]]], *,
                 errors.append((i, err))
             results[i] = res
             bar.update(1)
-    if errors:
+    if errors and failures is None:
         i, err = errors[0]
         raise err
+    if failures is not None:
+        failures.extend(errors)
     return results

@@ -12,7 +12,9 @@ class WallRestitution(Cause):
     name = "restitution"
     meaning = "stone-surface coefficient of restitution (LIGGGHTS input; no-tension mode)"
     parameter = "stone-surface restitution input (-)"
-    lo, hi = 0.06, 0.7       # LIGGGHTS' hooke needs an input above ~0.05
+    # LIGGGHTS' hooke needs an input above ~0.05; above 0.5 (drop tests: 0.30) spheres were
+    # thrown out of the model's domain (LIGGGHTS "Lost atoms" at 0.7, 2026-12-12)
+    lo, hi = 0.06, 0.5
 
     def baseline(self, scenario, sensors):
         return float(scenario.contact.wall_restitution_input)
