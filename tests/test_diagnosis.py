@@ -187,7 +187,11 @@ def hidden_value(cause: str) -> float:
 
 @pytest.fixture(scope="module")
 def diag_store(tmp_path_factory):
-    return str(tmp_path_factory.mktemp("diagnosis-runs"))
+    """A fresh run store, or $LIGGGHTS_FLUME_TEST_STORE to reuse runs between sessions."""
+    import os
+
+    return os.environ.get("LIGGGHTS_FLUME_TEST_STORE") or str(
+        tmp_path_factory.mktemp("diagnosis-runs"))
 
 
 def _cli(*args):
