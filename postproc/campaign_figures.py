@@ -9,7 +9,7 @@ pyvista animation of one run from its particle dump.
   wall") and, dashed, the pad near the toe.
 * ``toe_vs_wall.png`` (Fig. 18): the largest near-toe base force (walls away from the toe)
   against the wall force with the wall at the toe, per angle.
-* ``travel_modes.png``: fractions of sliding / rolling / bouncing on the slope.
+* ``travel_modes.png``: fractions of sliding / rolling / bouncing / carried on the slope.
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ import pandas as pd  # noqa: E402
 
 SHAPE_STYLE = {"spheres": dict(color="C0", marker="o"), "clumps": dict(color="C3", marker="s")}
 ANGLES = (30.0, 45.0, 60.0)
-MODES = ("sliding", "rolling", "bouncing")
+from .travel_modes import MODES  # noqa: E402
 
 # The paper's PFC3D clump values for C1 on the wall (its text; 28 and 9 N read as x = 0.25 m),
 # kept here too so that postproc does not import the campaign package.
@@ -167,7 +167,7 @@ def plot_travel_modes(runs: pd.DataFrame, out: Path) -> Path:
     fig, ax = plt.subplots(figsize=(9, 4), constrained_layout=True)
     labels = [f"{r.cluster} {r.angle_deg:g}° {r.shape}" for r in g.itertuples()]
     bottom = np.zeros(len(g))
-    for mode, colour in zip(MODES, ("C1", "C2", "C9")):
+    for mode, colour in zip(MODES, ("C1", "C2", "C9", "C4")):
         ax.bar(labels, g[f"{mode}_fraction"], bottom=bottom, color=colour, label=mode)
         bottom += g[f"{mode}_fraction"].to_numpy()
     ax.set_ylabel("fraction of moving samples on the slope")

@@ -16,8 +16,10 @@ body nearest the bed plane, where it touches the bed when in contact):
 The sample is
 
 * ``rest``      when |v| < ``rest_speed_m_s`` (not counted in the fractions);
+* ``carried``   when off the bed (``gap > gap_tol_m``), not striking or leaving it, and
+  touching another stone (a sphere of another body within ``gap_tol_m``): riding on the flow;
 * ``bouncing``  when ``gap > gap_tol_m`` (airborne) or ``|v . n| > normal_speed_m_s``
-  (leaving or striking the bed);
+  (leaving or striking the bed), and not carried;
 * ``rolling``   when in contact and ``|slip| < roll_slip_ratio * |v_t|`` (the contact point
   nearly at rest: rolling without slipping);
 * ``sliding``   otherwise (in contact, the contact point moving with the body).
@@ -28,11 +30,10 @@ the body sample nearest in time gives v and w, its centre moved by ``v dt`` to t
 frame's time.  Only samples after the door starts to open with the body's centre upstream of
 the toe (x < 0: on the slope, the release box included) are classified.
 
-Known limit: "bouncing" means "not on the bed".  A stone carried on top of other stones (no
-bed contact, small normal speed) is counted as bouncing too: the flow's pair contacts are not
-dumped, so it cannot be told from a stone in flight.  On the C1 45-degree demo run 65 % of the
-moving on-slope samples are "bouncing" with these defaults (the cluster is several stones
-deep in the box and just after the door opens); a fourth class needs the stone-stone contacts.
+Stone-stone contact is told from geometry (pair contacts are not dumped): spheres from the body
+dump (spheres) or the particle dump (clumps) of two bodies closer than the sum of their radii
+plus ``gap_tol_m``.  Before this class existed, 65 % of the C1 45-degree demo's moving on-slope
+samples counted as "bouncing" (the cluster is several stones deep when the door opens).
 """
 
 from __future__ import annotations
@@ -45,7 +46,7 @@ import pandas as pd
 
 from liggghts_flume.errors import ReadError
 
-MODES = ("sliding", "rolling", "bouncing")
+MODES = ("sliding", "rolling", "bouncing", "carried")
 REST = "rest"
 
 
@@ -59,13 +60,14 @@ class TravelModeCriteria:
     rest_speed_m_s: float = 0.05      # slower than this: at rest (the flume run's rest speed)
 
 
-def classify(v_cm, omega, r_c, gap_m, normal, criteria: TravelModeCriteria | None = None
-             ) -> np.ndarray:
-    """Label each sample ``sliding``, ``rolling``, ``bouncing`` or ``rest``.
+def classify(v_cm, omega, r_c, gap_m, normal, criteria: TravelModeCriteria | None = None,
+             touching=None) -> np.ndarray:
+    """Label each sample ``sliding``, ``rolling``, ``bouncing``, ``carried`` or ``rest``.
 
     ``v_cm``, ``omega``, ``r_c`` (arm from the centre to the lowest point): (N, 3) in m/s,
     rad/s, m; ``gap_m``: (N,) lowest point's height above the bed (m); ``normal``: the bed's
-    unit normal, (3,) or (N, 3).
+    unit normal, (3,) or (N, 3); ``touching``: (N,) bool, in contact with another stone
+    (None: unknown, nothing is ``carried``).
     """
     c = criteria or TravelModeCriteria()
     v = np.atleast_2d(np.asarray(v_cm, float))
@@ -85,6 +87,12 @@ def classify(v_cm, omega, r_c, gap_m, normal, criteria: TravelModeCriteria | Non
                       "rolling", "sliding").astype(object)
     airborne = (gap > c.gap_tol_m) | (np.abs(vn) > c.normal_speed_m_s)
     labels[airborne] = "bouncing"
+    if touching is not None:
+        touching = np.atleast_1d(np.asarray(touching, bool))
+        if touching.shape != gap.shape:
+            raise ValueError(f"classify: touching {touching.shape} must be {gap.shape}")
+        carried = (gap > c.gap_tol_m) & (np.abs(vn) <= c.normal_speed_m_s) & touching
+        labels[carried] = "carried"
     labels[np.linalg.norm(v, axis=1) < c.rest_speed_m_s] = REST
     return labels
 
@@ -115,27 +123,58 @@ def slope_plane(result) -> tuple[np.ndarray, float]:
     return n, float(np.max(np.asarray(mesh.vertices) @ n))
 
 
-def body_samples(result) -> pd.DataFrame:
-    """Per body and sample on the slope: t_s, id, v (vx..), w (wx..), arm r_c (rx..), gap_m."""
+def _touching(spheres: pd.DataFrame, body: str, tol: float) -> pd.Series:
+    """Per sphere row: does a sphere of another body lie within the sum of radii + ``tol``?"""
+    from scipy.spatial import cKDTree
+
+    out = pd.Series(False, index=spheres.index)
+    r_max = float(spheres["radius"].max()) if len(spheres) else 0.0
+    for _, g in spheres.groupby("step"):
+        x = g[["x", "y", "z"]].to_numpy()
+        if len(x) < 2:
+            continue
+        r = g["radius"].to_numpy()
+        mol = g[body].to_numpy()
+        pairs = cKDTree(x).query_pairs(2.0 * r_max + tol, output_type="ndarray")
+        if not len(pairs):
+            continue
+        i, j = pairs[:, 0], pairs[:, 1]
+        dist = np.linalg.norm(x[i] - x[j], axis=1)
+        hit = (dist < r[i] + r[j] + tol) & (mol[i] != mol[j])
+        idx = g.index.to_numpy()
+        out.loc[idx[i[hit]]] = True
+        out.loc[idx[j[hit]]] = True
+    return out
+
+
+def body_samples(result, criteria: TravelModeCriteria | None = None) -> pd.DataFrame:
+    """Per body and sample on the slope: t_s, id, v (vx..), w (wx..), arm r_c (rx..), gap_m,
+    touching (another stone within ``gap_tol_m``)."""
+    tol = (criteria or TravelModeCriteria()).gap_tol_m
     n, d = slope_plane(result)
     b = result.bodies
     b = b[(b["t_s"] >= 0.0) & (b["x"] < 0.0)]
     if result.params["shape"] == "spheres":
+        touch = _touching(result.bodies, "id", tol)
+        b = b.assign(touching=touch.loc[b.index].to_numpy())
         x = b[["x", "y", "z"]].to_numpy()
         radius = b["radius"].to_numpy()
         out = b[["t_s", "id", "vx", "vy", "vz", "wx", "wy", "wz"]].copy()
         out[["rx", "ry", "rz"]] = -radius[:, None] * n
         out["gap_m"] = x @ n - d - radius
+        out["touching"] = b["touching"].to_numpy()
         return out.reset_index(drop=True)
     # clumps: the lowest sphere of each body in each particle frame
     p = result.particles
     p = p[p["t_s"] >= 0.0]
     h = p[["x", "y", "z"]].to_numpy() @ n - d - p["radius"].to_numpy()
-    p = p.assign(h=h)
+    p = p.assign(h=h, touch=_touching(p, "mol", tol).to_numpy())
+    touch_body = p.groupby(["step", "mol"])["touch"].any()
     low = p.loc[p.groupby(["step", "mol"])["h"].idxmin()]
+    low = low.assign(touching=touch_body.loc[list(zip(low["step"], low["mol"]))].to_numpy())
     low = low.assign(id=low["mol"].astype(float)).sort_values("step")
     bodies = b.assign(id=b["id"].astype(float)).sort_values("step")
-    m = pd.merge_asof(low[["step", "t_s", "id", "x", "y", "z", "radius", "h"]],
+    m = pd.merge_asof(low[["step", "t_s", "id", "x", "y", "z", "radius", "h", "touching"]],
                       bodies[["step", "id", "x", "y", "z", "vx", "vy", "vz", "wx", "wy", "wz",
                               "t_s"]].rename(columns={"step": "bstep", "x": "bx", "y": "by",
                                                       "z": "bz", "t_s": "bt"}),
@@ -149,15 +188,17 @@ def body_samples(result) -> pd.DataFrame:
     out = m[["t_s", "id", "vx", "vy", "vz", "wx", "wy", "wz"]].copy()
     out[["rx", "ry", "rz"]] = lowest - centre
     out["gap_m"] = m["h"].to_numpy()
+    out["touching"] = m["touching"].to_numpy(bool)
     return out.reset_index(drop=True)
 
 
 def run_travel_modes(result, criteria: TravelModeCriteria | None = None) -> dict:
     """Fractions of the moving on-slope body samples per mode, and how many were counted."""
     n, _ = slope_plane(result)
-    s = body_samples(result)
+    s = body_samples(result, criteria)
     labels = classify(s[["vx", "vy", "vz"]].to_numpy(), s[["wx", "wy", "wz"]].to_numpy(),
-                      s[["rx", "ry", "rz"]].to_numpy(), s["gap_m"].to_numpy(), n, criteria)
+                      s[["rx", "ry", "rz"]].to_numpy(), s["gap_m"].to_numpy(), n, criteria,
+                      touching=s["touching"].to_numpy(bool))
     out = {f"{m}_fraction": round(v, 4) for m, v in fractions(labels).items()}
     out["travel_samples"] = int(np.sum(labels != REST))
     return out

@@ -25,7 +25,7 @@ def test_a_pure_slide_is_sliding():
     r_c = np.tile(-R * N, (T.size, 1))
     labels = classify(v, w, r_c, np.zeros(T.size), N)
     assert (labels == "sliding").all()
-    assert fractions(labels) == {"sliding": 1.0, "rolling": 0.0, "bouncing": 0.0}
+    assert fractions(labels) == {"sliding": 1.0, "rolling": 0.0, "bouncing": 0.0, "carried": 0.0}
 
 
 def test_a_pure_roll_is_rolling():
@@ -70,3 +70,29 @@ def test_a_grazing_impact_and_rest():
 def test_classify_checks_shapes():
     with pytest.raises(ValueError):
         classify(np.zeros((3, 3)), np.zeros((2, 3)), np.zeros((3, 3)), np.zeros(3), N)
+
+
+def test_a_stone_riding_on_another_is_carried_not_bouncing():
+    """Off the bed by a stone's height, moving along the slope, touching another stone."""
+    v = _along_bed(mu=0.0)
+    w = np.zeros_like(v)
+    r_c = np.tile(-R * N, (T.size, 1))
+    gap = np.full(T.size, 2 * R)
+    alone = classify(v, w, r_c, gap, N)
+    assert (alone == "bouncing").all()
+    riding = classify(v, w, r_c, gap, N, touching=np.ones(T.size, bool))
+    assert (riding == "carried").all()
+    # striking the bed (large normal speed) stays bouncing even when touching
+    strike = classify(v - 1.0 * N, w, r_c, gap, N, touching=np.ones(T.size, bool))
+    assert (strike == "bouncing").all()
+
+
+def test_touching_is_found_from_sphere_positions():
+    import pandas as pd
+
+    from postproc.travel_modes import _touching
+
+    df = pd.DataFrame({"step": [1, 1, 1, 2, 2], "id": [1, 2, 3, 1, 2],
+                       "x": [0.0, 0.051, 0.5, 0.0, 0.2], "y": 0.0, "z": 0.0,
+                       "radius": [0.025, 0.025, 0.025, 0.025, 0.025]})
+    assert _touching(df, "id", 0.003).tolist() == [True, True, False, False, False]

@@ -283,7 +283,7 @@ def evidence(cause: str, estimate, sc: DiagnosisScenario, run_dirs: dict) -> dic
                         rows.append({"model": "baseline" if kind == "baseline" else
                                      f"{cause}={near}", "angle_deg": cfg[1],
                                      **{k: tm.get(k) for k in tm if k.endswith("_fraction")
-                                        or k in ("sliding", "rolling", "bouncing")}})
+                                        or k in ("sliding", "rolling", "bouncing", "carried")}})
             df = pd.DataFrame(rows)
             if not df.empty:
                 out["travel_modes"] = (df.groupby(["model", "angle_deg"]).mean(numeric_only=True)
