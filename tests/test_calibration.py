@@ -162,15 +162,12 @@ def test_the_heap_test_takes_only_the_drop_damping(calibrated_file):
 
 def test_the_committed_calibration_is_what_flume_runs_use():
     data = cal.read_calibrated()
-    if not data:
-        pytest.skip("inputs/calibrated.toml not written yet (flume calibrate drop|heap)")
-    for shape in ("clumps", "spheres"):
+    for shape in ("clumps", "spheres"):        # the file is committed: both sections exist
+        assert {"drop", "heap"} <= set(data.get(shape, {})), shape
         c = Scenario(shape=shape).contact
-        if "drop" in data.get(shape, {}):
-            assert c.restitution == data[shape]["drop"]["restitution"]
-        if "heap" in data.get(shape, {}):
-            assert c.friction == data[shape]["heap"]["friction"]
-            assert c.rolling_friction == data[shape]["heap"]["rolling_friction"]
+        assert c.restitution == data[shape]["drop"]["restitution"]
+        assert c.friction == data[shape]["heap"]["friction"]
+        assert c.rolling_friction == data[shape]["heap"]["rolling_friction"]
 
 
 def test_write_and_read_round_trip(tmp_path):

@@ -385,8 +385,7 @@ def test_liggghts_reads_every_part_and_opens_the_door_downstream(tmp_path):
     import subprocess
 
     exe = shutil.which("liggghts")
-    if exe is None:
-        pytest.skip("LIGGGHTS not installed")
+    assert exe is not None, "LIGGGHTS not installed (make system-deps)"
     f = Flume(wall_offset_m=0.25)
     names = list(f.write_stl(tmp_path))
     origin, axis = f.door_hinge()
