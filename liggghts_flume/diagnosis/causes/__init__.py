@@ -95,6 +95,22 @@ class Cause:
         return d
 
 
+class ContactCause(Cause):
+    """A cause that is one field of the Scenario's ContactModel (``contact_field``); its
+    baseline is the model's effective value (``baseline_property``, e.g. the stone-surface
+    value that falls back to the stone-stone one)."""
+
+    contact_field: ClassVar[str]
+    baseline_property: ClassVar[str]
+
+    def baseline(self, scenario, sensors):
+        return float(getattr(scenario.contact, self.baseline_property))
+
+    def apply_run(self, scenario, value):
+        c = replace(scenario.contact, **{self.contact_field: float(self.check(value))})
+        return scenario.replace(contact=c)
+
+
 def _linspace(a: float, b: float, n: int) -> list[float]:
     return [a] if n == 1 else [a + (b - a) * i / (n - 1) for i in range(n)]
 

@@ -2,13 +2,11 @@
 ``coefficientRestitution`` for the stone-wall type pair): how much of the normal velocity a
 stone keeps when it lands on the flume, the run-out or the wall.  Needs new runs."""
 
-import dataclasses
-
-from . import Cause, register
+from . import ContactCause, register
 
 
 @register
-class WallRestitution(Cause):
+class WallRestitution(ContactCause):
     name = "restitution"
     meaning = "stone-surface coefficient of restitution (LIGGGHTS input; no-tension mode)"
     parameter = "stone-surface restitution input (-)"
@@ -16,9 +14,5 @@ class WallRestitution(Cause):
     # thrown out of the model's domain (LIGGGHTS "Lost atoms" at 0.7, 2026-12-12)
     lo, hi = 0.06, 0.5
 
-    def baseline(self, scenario, sensors):
-        return float(scenario.contact.wall_restitution_input)
-
-    def apply_run(self, scenario, value):
-        c = dataclasses.replace(scenario.contact, wall_restitution=float(self.check(value)))
-        return scenario.replace(contact=c)
+    contact_field = "wall_restitution"
+    baseline_property = "wall_restitution_input"

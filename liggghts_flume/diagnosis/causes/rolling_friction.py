@@ -2,22 +2,16 @@
 contact.  A sphere on a slope of angle theta stops rolling when tan(theta) < ~mu_r: the knob
 for spheres that roll too far on gentle slopes.  Needs new runs."""
 
-import dataclasses
-
-from . import Cause, register
+from . import ContactCause, register
 
 
 @register
-class RollingFriction(Cause):
+class RollingFriction(ContactCause):
     name = "rolling_friction"
     meaning = "rolling resistance of the stones (epsd2), stone-stone and stone-surface"
     parameter = "coefficient of rolling friction mu_r (-)"
     lo, hi = 0.0, 0.6
     grid_points = 6          # the effect has a threshold (tan of the slope): 0.12 apart
 
-    def baseline(self, scenario, sensors):
-        return float(scenario.contact.rolling_friction)
-
-    def apply_run(self, scenario, value):
-        c = dataclasses.replace(scenario.contact, rolling_friction=float(self.check(value)))
-        return scenario.replace(contact=c)
+    contact_field = "rolling_friction"
+    baseline_property = "rolling_friction"
