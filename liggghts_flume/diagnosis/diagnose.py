@@ -57,6 +57,29 @@ def _config_of(row) -> tuple:
     return (row["cluster"], float(row["angle_deg"]), float(row["offset_m"]))
 
 
+def plan_runs(sc: DiagnosisScenario, cause_objs, configs, sensor_models) -> tuple[list, list]:
+    """The runs a diagnosis needs, as (jobs, keys): every baseline seed of every configuration
+    (observed under every sensor model), then each run cause's other values at the variant
+    seeds.  keys[i] = (kind, value, configuration, seed), kind "baseline" or a cause name."""
+    jobs, keys = [], []
+    for cfg in configs:
+        for seed in sc.seeds:
+            jobs.append((sc.scenario(*cfg, seed), tuple(sensor_models)))
+            keys.append(("baseline", None, cfg, seed))
+    for c in cause_objs:
+        if not c.needs_runs:
+            continue
+        base_v = c.baseline(sc.base, sc.sensors)
+        for v in sc.grid(c):
+            if v == base_v:
+                continue
+            for cfg in configs:
+                for seed in sc.variant_seeds:
+                    jobs.append((c.apply_run(sc.scenario(*cfg, seed), v), (sc.sensors,)))
+                    keys.append((c.name, v, cfg, seed))
+    return jobs, keys
+
+
 def diagnose(measured_path, scenario: str | DiagnosisScenario = "small", *,
              out_dir: Path | str | None = None, causes: list[str] | None = None,
              store_root: str = "runs", workers: int | None = None, figures: bool = True
@@ -75,27 +98,12 @@ def diagnose(measured_path, scenario: str | DiagnosisScenario = "small", *,
     sensor_index = {}
     for c in cause_objs:
         if not c.needs_runs:
-            for v in c.grid(sc.base, sc.sensors):
+            for v in sc.grid(c):
                 s = c.apply_sensor(sc.sensors, v)
                 if s not in sensor_models:
                     sensor_models.append(s)
                 sensor_index[(c.name, v)] = sensor_models.index(s)
-    jobs, keys = [], []
-    for cfg in configs:
-        for seed in sc.seeds:
-            jobs.append((sc.scenario(*cfg, seed), tuple(sensor_models)))
-            keys.append(("baseline", None, cfg, seed))
-    for c in cause_objs:
-        if not c.needs_runs:
-            continue
-        base_v = c.baseline(sc.base, sc.sensors)
-        for v in c.grid(sc.base, sc.sensors):
-            if v == base_v:
-                continue
-            for cfg in configs:
-                for seed in sc.variant_seeds:
-                    jobs.append((c.apply_run(sc.scenario(*cfg, seed), v), (sc.sensors,)))
-                    keys.append((c.name, v, cfg, seed))
+    jobs, keys = plan_runs(sc, cause_objs, configs, sensor_models)
     # a variant run that LIGGGHTS cannot finish (a stone thrown out of the domain) removes
     # that value from its cause's grid, and is reported; a failed baseline run is an error
     failures: list = []
@@ -139,7 +147,7 @@ def diagnose(measured_path, scenario: str | DiagnosisScenario = "small", *,
     preds = {}
     for c in cause_objs:
         base_v = c.baseline(sc.base, sc.sensors)
-        values = [v for v in c.grid(sc.base, sc.sensors) if (c.name, v) not in failed_values]
+        values = [v for v in sc.grid(c) if (c.name, v) not in failed_values]
         mu, n = [], []
         for v in values:
             if c.needs_runs and v != base_v:
@@ -269,7 +277,7 @@ def evidence(cause: str, estimate, sc: DiagnosisScenario, run_dirs: dict) -> dic
             from postproc.run import FlumeRunResult
             from postproc.travel_modes import run_travel_modes
 
-            grid = [v for v in c.grid(sc.base, sc.sensors)
+            grid = [v for v in sc.grid(c)
                     if v != c.baseline(sc.base, sc.sensors)]
             if c.kind == "continuous":
                 near = min(grid, key=lambda v: abs(float(v) - float(estimate)))

@@ -13,7 +13,7 @@ Held-out folds: ``small`` holds out wall offsets (fit at x = 0, judge at x = 0.2
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from ..errors import FlumeInputError
 from ..geometry import Flume
@@ -30,6 +30,13 @@ class DiagnosisScenario:
     variant_seeds: tuple[int, ...] = (1,)       # runs per configuration of another value
     fold_by: str = "offset_m"                   # held-out folds: the values of this key
     sensors: SensorSettings = SensorSettings()
+    # values tried per cause where this scenario needs fewer than the cause's own grid_points
+    # (the paper's runs cost 30-300 s each; every value of a run cause is one run a configuration)
+    grid_points: dict = field(default_factory=dict)
+
+    def grid(self, cause) -> list:
+        """The values of ``cause`` at which this scenario makes predictions."""
+        return cause.grid(self.base, self.sensors, self.grid_points.get(cause.name))
 
     def scenario(self, cluster: str, angle_deg: float, offset_m: float, seed: int) -> Scenario:
         flume = dataclasses.replace(self.base.flume, slope_angle_deg=float(angle_deg),
@@ -64,7 +71,12 @@ def _paper() -> DiagnosisScenario:
 
     base = Scenario(shape="spheres")
     configs = tuple((c, a, o) for c in CLUSTERS for a in ANGLES_DEG for o in OFFSETS_M)
-    return DiagnosisScenario("paper", base, configs, fold_by="cluster")
+    # 24 configurations a value: rolling friction at 0, 0.3, 0.6 (and the calibrated 0.195),
+    # friction and restitution at the ends of their ranges (and the calibrated value), the
+    # smooth bed -- 192 variant runs, about 1.5 h on 2 cores; shape reuses the campaign's clumps
+    return DiagnosisScenario("paper", base, configs, fold_by="cluster",
+                             grid_points={"rolling_friction": 3, "friction": 2,
+                                          "restitution": 2})
 
 
 SCENARIOS = {"small": _small, "paper": _paper}

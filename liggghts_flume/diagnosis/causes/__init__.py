@@ -63,16 +63,19 @@ class Cause:
             return value
         return check_range(self.name, value, self.lo, self.hi)
 
-    def grid(self, scenario: Scenario, sensors: SensorSettings) -> list:
-        """The values at which predictions are made: the baseline and ``grid_points`` others."""
+    def grid(self, scenario: Scenario, sensors: SensorSettings,
+             points: int | None = None) -> list:
+        """The values at which predictions are made: the baseline and ``points`` others
+        (default ``grid_points``) spread over the range."""
+        points = self.grid_points if points is None else int(points)
         base = self.baseline(scenario, sensors)
         if self.kind == "categorical":
             return [base] + [c for c in self.categories if c != base]
         if self.log_scale:
             pts = [math.exp(x) for x in _linspace(math.log(self.lo), math.log(self.hi),
-                                                  self.grid_points)]
+                                                  points)]
         else:
-            pts = _linspace(self.lo, self.hi, self.grid_points)
+            pts = _linspace(self.lo, self.hi, points)
         pts = [min(max(float(f"{p:.6g}"), self.lo), self.hi) for p in pts]   # exp(log) noise
         return sorted(set([base] + [p for p in pts if not math.isclose(p, base, rel_tol=0.05)]))
 
