@@ -17,7 +17,9 @@ def plot_force_history(t_s: np.ndarray, raw_N: np.ndarray, sensed: SensedForce, 
                        title: str, measured: tuple[float, float] | None = None,
                        raw_rate_hz: float | None = None) -> Path:
     """Raw (box-car at the deck's force rate) and sensed normal force on a pad against time."""
-    fig, (ax, zoom) = plt.subplots(2, 1, figsize=(8, 6.5), constrained_layout=True)
+    # fixed margins: constrained_layout measured 1.0 of the figure's 1.6 s on a C2 run
+    fig, (ax, zoom) = plt.subplots(2, 1, figsize=(8, 6.5))
+    fig.subplots_adjust(left=0.1, right=0.97, top=0.94, bottom=0.08, hspace=0.3)
     raw_label = f"raw ({raw_rate_hz / 1000:g} kHz box-car)" if raw_rate_hz else "raw"
     sensed_label = (f"sensed ({sensed.sensor.sampling_rate_hz:g} Hz frames, "
                     f"{sensed.sensor.window * 1000:g} ms window)")
@@ -53,7 +55,8 @@ def plot_pad_map(cell_force_N: np.ndarray, cell_area_m2: np.ndarray, n: int, siz
                  u_label: str = "across the flume (m)", v_label: str = "height (m)") -> Path:
     """n x n map of the pad's cell pressures (kPa); cell k = i*n + j is row i along u."""
     pressure_kpa = (np.asarray(cell_force_N) / np.asarray(cell_area_m2)).reshape(n, n) / 1e3
-    fig, ax = plt.subplots(figsize=(7, 4.2), constrained_layout=True)
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    fig.subplots_adjust(left=0.1, right=0.98, top=0.9, bottom=0.12)
     im = ax.imshow(pressure_kpa.T, origin="lower", extent=(0, size_u_m, 0, size_v_m),
                    cmap="magma", vmin=0, vmax=max(capacity_pa / 1e3, 1e-9), aspect="equal",
                    interpolation="nearest")

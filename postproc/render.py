@@ -11,6 +11,10 @@ import pandas as pd
 # Off-screen before pyvista builds a render window; VTK then uses EGL/OSMesa without a display.
 os.environ.setdefault("PYVISTA_OFF_SCREEN", "true")
 
+# Sphere glyph facets: 8 x 6 rendered 0.69 s against 1.1 s at 16 x 12 (C1 frame, software EGL);
+# a stone is 10-20 px across in the 1400 x 900 frame, where the facets do not show.
+GLYPH_THETA, GLYPH_PHI = 8, 6
+
 
 def render_frame(run_dir: Path, frame: pd.DataFrame, out: Path, *, title: str,
                  window_size=(1400, 900), hidden_parts=()) -> Path:
@@ -37,8 +41,8 @@ def render_frame(run_dir: Path, frame: pd.DataFrame, out: Path, *, title: str,
     cloud = pv.PolyData(points)
     cloud["speed (m/s)"] = speed
     cloud["radius"] = frame["radius"].to_numpy()
-    glyphs = cloud.glyph(scale="radius", factor=2.0, geom=pv.Sphere(theta_resolution=16,
-                                                                   phi_resolution=12),
+    glyphs = cloud.glyph(scale="radius", factor=2.0, geom=pv.Sphere(theta_resolution=GLYPH_THETA,
+                                                                   phi_resolution=GLYPH_PHI),
                          orient=False)
     plotter.add_mesh(glyphs, scalars="speed (m/s)", cmap="viridis",
                      clim=[0.0, max(float(speed.max()), 0.1)],
