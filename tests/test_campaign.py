@@ -17,7 +17,7 @@ import pytest
 from liggghts_flume.campaign import (KEYS, PAPER_PFC3D_C1_CLUMPS_WALL, DaskExecutor, LocalPool,
                                      campaign_metrics, grid, paper_grid, run_campaign, run_path,
                                      small_grid, summarize)
-from liggghts_flume.campaign.results import RUN_COLUMNS, write_csv_atomic
+from liggghts_flume.campaign.results import RUN_COLUMNS, headline_table, write_csv_atomic
 from liggghts_flume.runstore import RunStore
 from liggghts_flume.scenario import RunControl, Scenario
 from postproc.measured import read_impact_forces, read_printed_stats
@@ -124,6 +124,19 @@ def test_summary_statistics_z_and_log_ratio():
     z = (r["sim_mean_N"] - r["measured_mean_N"]) / np.sqrt(r["measured_sd_N"] ** 2 / 3 + 2.0 / 2)
     assert r["z"] == pytest.approx(z)
     assert r["log_ratio"] == pytest.approx(np.log(2 * 244.4 / r["measured_mean_N"]))
+
+
+def test_headline_table_bolds_the_shape_nearer_the_measurement():
+    runs = _synthetic_runs()
+    spheres = runs["shape"] == "spheres"
+    runs.loc[spheres, ["wall_force_N", "base_wall_force_N"]] *= 3.0   # clumps nearer everywhere
+    lines = headline_table(summarize(runs)).splitlines()
+    assert len(lines) == 2 + 42                                  # header + one per measured cell
+    first = lines[2].split("|")
+    assert first[1].strip() == "C1" and first[2].strip() == "30°" and first[4].strip() == "wall"
+    assert first[5].strip() == "85.4 ± 5.9"                      # Table 2: 80.1, 91.7, 84.5
+    assert first[6].strip().startswith("**") and not first[7].strip().startswith("**")
+    assert all(line.split("|")[6].strip().startswith("**") for line in lines[2:])
 
 
 def test_metrics_perfect_and_paper_cells():

@@ -240,8 +240,35 @@ def campaign_metrics(summary: pd.DataFrame, runs: pd.DataFrame | None = None) ->
     return _clean(out)
 
 
+def headline_table(summary: pd.DataFrame) -> str:
+    """Markdown: one row per measured cell, the lab's mean +- SD beside each shape's seed mean
+    +- SD (N), and the shape whose log error is smaller in bold."""
+    def cell(r):
+        if r is None or not np.isfinite(r["sim_mean_N"]):
+            return "–"
+        sd = f" ± {r['sim_sd_N']:.0f}" if np.isfinite(r["sim_sd_N"]) else ""
+        return f"{r['sim_mean_N']:.0f}{sd}"
+
+    lines = ["| cluster | angle | wall offset (m) | location | measured (N) | clumps (N) "
+             "| spheres (N) |", "|---|---|---|---|---|---|---|"]
+    meas = summary.dropna(subset=["measured_mean_N"])
+    for (c, a, o, loc), g in meas.groupby(["cluster", "angle_deg", "offset_m", "location"],
+                                          sort=False):
+        rows = {r["shape"]: r for _, r in g.iterrows()}
+        text = {sh: cell(rows.get(sh)) for sh in ("clumps", "spheres")}
+        errs = {sh: abs(r["log_ratio"]) for sh, r in rows.items() if np.isfinite(r["log_ratio"])}
+        if len(errs) == 2:
+            best = min(errs, key=errs.get)
+            text[best] = f"**{text[best]}**"
+        m = g.iloc[0]
+        lines.append(f"| {c} | {a:g}° | {o:.2f} | {loc} | {m['measured_mean_N']:.1f} ± "
+                     f"{m['measured_sd_N']:.1f} | {text['clumps']} | {text['spheres']} |")
+    return "\n".join(lines) + "\n"
+
+
 def write_results(runs: pd.DataFrame, out: Path, *, grid_name: str = "") -> dict[str, Path]:
-    """runs.csv, summary.csv and metrics.json in ``out`` (each written atomically)."""
+    """runs.csv, summary.csv, metrics.json and headline.md in ``out`` (each written
+    atomically)."""
     out = Path(out)
     summary = summarize(runs)
     metrics = campaign_metrics(summary, runs)
@@ -249,4 +276,5 @@ def write_results(runs: pd.DataFrame, out: Path, *, grid_name: str = "") -> dict
         metrics = {"grid": grid_name, **metrics}
     return {"runs": write_csv_atomic(runs, out / "runs.csv"),
             "summary": write_csv_atomic(summary, out / "summary.csv"),
-            "metrics": write_json_atomic(metrics, out / "metrics.json")}
+            "metrics": write_json_atomic(metrics, out / "metrics.json"),
+            "headline": _atomic_write_text(out / "headline.md", headline_table(summary))}
