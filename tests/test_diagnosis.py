@@ -78,6 +78,18 @@ def test_a_cause_changes_the_scenario_or_the_sensor_only():
     assert c.wall_capacity_pa == 100e3 and c.base_capacity_pa == pytest.approx(40e3)
 
 
+def test_a_scenario_can_name_the_values_it_tries():
+    small, paper = get_scenario("small"), get_scenario("paper")
+    rf = get_cause("rolling_friction")
+    base = rf.baseline(paper.base, paper.sensors)
+    assert paper.grid(rf) == sorted([base, 0.4, 0.6])
+    assert len(small.grid(rf)) == 1 + rf.grid_points          # the cause's own spread
+    assert rf.grid(small.base, small.sensors, 3) == sorted({rf.baseline(small.base, small.sensors),
+                                                            0.0, 0.3, 0.6})
+    with pytest.raises(FlumeInputError, match="rolling_friction"):
+        rf.grid(paper.base, paper.sensors, (0.9,))             # outside 0-0.6
+
+
 def _write(path, rows, header="cluster,angle_deg,offset_m,location,test,force_N"):
     path.write_text(header + "\n" + "\n".join(rows) + "\n")
     return path

@@ -31,7 +31,7 @@ class DiagnosisScenario:
     fold_by: str = "offset_m"                   # held-out folds: the values of this key
     sensors: SensorSettings = SensorSettings()
     # values tried per cause where this scenario needs fewer than the cause's own grid_points
-    # (the paper's runs cost 30-300 s each; every value of a run cause is one run a configuration)
+    # (a number of values spread over the range, or the values themselves)
     grid_points: dict = field(default_factory=dict)
 
     def grid(self, cause) -> list:
@@ -71,12 +71,16 @@ def _paper() -> DiagnosisScenario:
 
     base = Scenario(shape="spheres")
     configs = tuple((c, a, o) for c in CLUSTERS for a in ANGLES_DEG for o in OFFSETS_M)
-    # 24 configurations a value: rolling friction at 0, 0.3, 0.6 (and the calibrated 0.195),
-    # friction and restitution at the ends of their ranges (and the calibrated value), the
-    # smooth bed -- 192 variant runs, about 1.5 h on 2 cores; shape reuses the campaign's clumps
+    # Every value of a run cause is 24 runs of 30-120 s here, so the paper scenario tries each
+    # run cause on one side of its calibrated value only: the side that lowers the forces,
+    # because the campaign's spheres are above Tables 2-3 in 40 of the 42 cells (the
+    # diagnosis's "what is wrong" step shows it).  rolling friction 0.4 and 0.6 (calibrated
+    # 0.195), stone-surface friction 1.0 (0.38), restitution 0.06 (0.186), the smooth bed:
+    # 120 variant runs; shape reuses the campaign's clumps.  A value on the other side is one
+    # entry here and 24 runs more.
     return DiagnosisScenario("paper", base, configs, fold_by="cluster",
-                             grid_points={"rolling_friction": 3, "friction": 2,
-                                          "restitution": 2})
+                             grid_points={"rolling_friction": (0.4, 0.6), "friction": (1.0,),
+                                          "restitution": (0.06,)})
 
 
 SCENARIOS = {"small": _small, "paper": _paper}

@@ -63,14 +63,18 @@ class Cause:
             return value
         return check_range(self.name, value, self.lo, self.hi)
 
-    def grid(self, scenario: Scenario, sensors: SensorSettings,
-             points: int | None = None) -> list:
+    def grid(self, scenario: Scenario, sensors: SensorSettings, points=None) -> list:
         """The values at which predictions are made: the baseline and ``points`` others
-        (default ``grid_points``) spread over the range."""
-        points = self.grid_points if points is None else int(points)
+        spread over the range (default ``grid_points``), or, when ``points`` is a sequence,
+        the baseline and those values (each checked against the range)."""
         base = self.baseline(scenario, sensors)
         if self.kind == "categorical":
             return [base] + [c for c in self.categories if c != base]
+        if points is not None and not isinstance(points, int):
+            vals = [float(self.check(float(v))) for v in points]
+            return sorted(set([base] + [v for v in vals
+                                        if not math.isclose(v, base, rel_tol=0.05)]))
+        points = self.grid_points if points is None else points
         if self.log_scale:
             pts = [math.exp(x) for x in _linspace(math.log(self.lo), math.log(self.hi),
                                                   points)]
