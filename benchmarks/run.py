@@ -167,7 +167,8 @@ def bench_scaling(base: Scenario, work: Path, stones: list[int], spheres: list[i
 
 
 def bench_timestep_margin(base: Scenario, work: Path, safeties: list[float]) -> dict:
-    """The chosen dt (safety 30) against the largest that still runs sanely."""
+    """The chosen dt (ContactModel.timestep_safety steps a contact) against the largest
+    that still runs sanely."""
     rows = []
     for sf in safeties:
         s = base.replace(contact=replace(base.contact, timestep_safety=sf))
@@ -309,7 +310,7 @@ def main(argv=None) -> int:
         save()
     if "timestep" in only:
         # ContactModel refuses a safety below 5 (fewer than 5 steps per contact)
-        sf = [30.0, 10.0] if a.quick else [30.0, 20.0, 12.0, 8.0, 5.0]
+        sf = [30.0, 10.0] if a.quick else [30.0, 20.0, 10.0, 8.0, 6.0, 5.0]
         res.update(bench_timestep_margin(base, work, sf))
         save()
     if "default_run_wallclock_s" in res and "two_worker_speedup" in res:

@@ -106,19 +106,24 @@ def cmd_campaign(a) -> int:
     name = "small" if a.small else "paper"
     print(f"campaign ({name} grid): {len(scenarios)} runs on {executor!r}; contact: "
           f"{sorted({s.contact.source for s in scenarios})}; store {a.store}, results {a.out}")
+    failed = None
     try:
         result = run_campaign(scenarios, out=a.out, store=a.store, executor=executor,
                               grid_name=name)
+        print(f"{result.n_computed} run(s) computed, {result.n_reused} reused, "
+              f"{result.wallclock_s:.0f} s; tables: "
+              f"{', '.join(str(p) for p in result.paths.values())}")
     except CampaignFailed as err:
-        print(f"flume: campaign incomplete: {err}", file=sys.stderr)
-        return 4
-    print(f"{result.n_computed} run(s) computed, {result.n_reused} reused, "
-          f"{result.wallclock_s:.0f} s; tables: {', '.join(str(p) for p in result.paths.values())}")
-    if not a.no_figures:
+        failed = err
+    # figures of what finished, also when some runs failed (their cells have fewer seeds)
+    if not a.no_figures and (failed is None or len(failed.failures) < len(scenarios)):
         from postproc.campaign_figures import campaign_figures
 
         for path in campaign_figures(Path(a.out)):
             print(f"figure: {path}")
+    if failed is not None:
+        print(f"flume: campaign incomplete: {failed}", file=sys.stderr)
+        return 4
     return 0
 
 

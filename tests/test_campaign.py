@@ -1,6 +1,7 @@
 """The campaign: grid, results tables against Tables 2-3, and a tiny real campaign that is
 killed, resumed, and run again through Dask."""
 
+import json
 import os
 import shutil
 import signal
@@ -137,6 +138,29 @@ def test_headline_table_bolds_the_shape_nearer_the_measurement():
     assert first[5].strip() == "85.4 ± 5.9"                      # Table 2: 80.1, 91.7, 84.5
     assert first[6].strip().startswith("**") and not first[7].strip().startswith("**")
     assert all(line.split("|")[6].strip().startswith("**") for line in lines[2:])
+
+
+def test_failed_runs_are_listed_in_the_metrics(tmp_path):
+    from liggghts_flume.campaign.execute import failure_record
+    from liggghts_flume.campaign.results import write_results
+    from liggghts_flume.errors import StonesLost
+
+    runs = _synthetic_runs()
+    key = dict(cluster="C1", angle_deg=45.0, offset_m=0.0, shape="clumps", seed=2)
+    lost = runs[(runs["cluster"] == "C1") & (runs["angle_deg"] == 45.0) & (runs["offset_m"] == 0)
+                & (runs["shape"] == "clumps") & (runs["seed"] == 2)].index
+    err = StonesLost("LIGGGHTS failed (exit code 1, 38.0 s)", Path("runs/.tmp-flume-x"),
+                     "ERROR: Lost atoms: original 624 current 624 (./src/thermo.cpp:445)")
+    write_results(runs.drop(lost), tmp_path, failed=[failure_record(key, err)])
+    m = json.loads((tmp_path / "metrics.json").read_text())
+    assert m["n_runs_failed"] == 1
+    f = m["failed_runs"][0]
+    assert f["seed"] == 2 and f["error"].startswith("StonesLost: LIGGGHTS failed")
+    assert "Lost atoms" in f["liggghts_error_line"] and f["run_dir"] == "runs/.tmp-flume-x"
+    s = pd.read_csv(tmp_path / "summary.csv")
+    cell = s[(s["cluster"] == "C1") & (s["angle_deg"] == 45) & (s["offset_m"] == 0)
+             & (s["location"] == "wall") & (s["shape"] == "clumps")]
+    assert int(cell["n_seeds"].iloc[0]) == 1                 # the seed that finished
 
 
 def test_metrics_perfect_and_paper_cells():

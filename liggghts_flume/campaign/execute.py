@@ -38,6 +38,14 @@ from .grid import scenario_keys
 from .results import runs_table, write_csv_atomic, write_results
 
 
+def failure_record(key: dict, err: BaseException) -> dict:
+    """A failed run for metrics.json: its keys, the error, LIGGGHTS' error line, its directory
+    (kept under runs/.tmp-* for inspection; never taken for a finished run)."""
+    return {**key, "error": f"{type(err).__name__}: {str(err).splitlines()[0] if str(err) else ''}",
+            "liggghts_error_line": getattr(err, "error_line", None),
+            "run_dir": str(getattr(err, "run_dir", "") or "") or None}
+
+
 class CampaignFailed(RuntimeError):
     """Some runs of a campaign failed; the others' results were written."""
 
@@ -226,7 +234,8 @@ def run_campaign(scenarios: Sequence[Scenario], *, out: Path | str = "results/ca
         if bar is not None:
             bar.close()
     runs = runs_table(rows)
-    paths = write_results(runs, out, grid_name=grid_name) if rows else {}
+    failed = [failure_record(k, e) for k, e in failures]
+    paths = write_results(runs, out, grid_name=grid_name, failed=failed) if rows else {}
     result = CampaignResult(runs, paths, n_reused=len(rows) - n_computed, n_computed=n_computed,
                             wallclock_s=time.monotonic() - start, failures=failures)
     if failures:

@@ -266,14 +266,19 @@ def headline_table(summary: pd.DataFrame) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_results(runs: pd.DataFrame, out: Path, *, grid_name: str = "") -> dict[str, Path]:
+def write_results(runs: pd.DataFrame, out: Path, *, grid_name: str = "",
+                  failed: list[dict] | None = None) -> dict[str, Path]:
     """runs.csv, summary.csv, metrics.json and headline.md in ``out`` (each written
-    atomically)."""
+    atomically).  ``failed``: the runs of the grid that did not finish, listed in metrics.json
+    (their cells' statistics use the seeds that did)."""
     out = Path(out)
     summary = summarize(runs)
     metrics = campaign_metrics(summary, runs)
     if grid_name:
         metrics = {"grid": grid_name, **metrics}
+    if failed is not None:
+        metrics["n_runs_failed"] = len(failed)
+        metrics["failed_runs"] = _clean(failed)
     return {"runs": write_csv_atomic(runs, out / "runs.csv"),
             "summary": write_csv_atomic(summary, out / "summary.csv"),
             "metrics": write_json_atomic(metrics, out / "metrics.json"),

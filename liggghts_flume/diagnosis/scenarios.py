@@ -73,7 +73,7 @@ def _paper() -> DiagnosisScenario:
     configs = tuple((c, a, o) for c in CLUSTERS for a in ANGLES_DEG for o in OFFSETS_M)
     # Every value of a run cause is 24 runs of 30-120 s here, so the paper scenario tries each
     # run cause on one side of its calibrated value only: the side that lowers the forces,
-    # because the campaign's spheres are above Tables 2-3 in 40 of the 42 cells (the
+    # because the campaign's spheres are above Tables 2-3 in 35 of the 42 cells (the
     # diagnosis's "what is wrong" step shows it).  rolling friction 0.4 and 0.6 (calibrated
     # 0.195), stone-surface friction 1.0 (0.38), restitution 0.06 (0.186), the smooth bed:
     # 120 variant runs; shape reuses the campaign's clumps.  A value on the other side is one
