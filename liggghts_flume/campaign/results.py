@@ -242,12 +242,16 @@ def campaign_metrics(summary: pd.DataFrame, runs: pd.DataFrame | None = None) ->
 
 def headline_table(summary: pd.DataFrame) -> str:
     """Markdown: one row per measured cell, the lab's mean +- SD beside each shape's seed mean
-    +- SD (N), and the shape whose log error is smaller in bold."""
+    +- SD (N), and the shape whose log error is smaller in bold; a cell with fewer seeds than
+    most (a failed run) says how many it has."""
+    usual = int(summary["n_seeds"].mode().iloc[0]) if len(summary) else 0
+
     def cell(r):
         if r is None or not np.isfinite(r["sim_mean_N"]):
             return "–"
         sd = f" ± {r['sim_sd_N']:.0f}" if np.isfinite(r["sim_sd_N"]) else ""
-        return f"{r['sim_mean_N']:.0f}{sd}"
+        n = f" ({int(r['n_seeds'])} seeds)" if int(r["n_seeds"]) < usual else ""
+        return f"{r['sim_mean_N']:.0f}{sd}{n}"
 
     lines = ["| cluster | angle | wall offset (m) | location | measured (N) | clumps (N) "
              "| spheres (N) |", "|---|---|---|---|---|---|---|"]
