@@ -140,6 +140,34 @@ def test_headline_table_bolds_the_shape_nearer_the_measurement():
     assert all(line.split("|")[6].strip().startswith("**") for line in lines[2:])
 
 
+def test_a_run_that_loses_a_stone_is_retried_at_a_finer_step(tmp_path, monkeypatch):
+    """The retry's control flow: LIGGGHTS' lost-stone failure is stood in for at the default
+    step (a real one takes a 53-clump run); the retry at the finer step is a real run."""
+    import liggghts_flume.experiments.flume as flume_mod
+    from liggghts_flume.campaign import execute
+    from liggghts_flume.errors import StonesLost
+
+    scenario = reduced_scenario(shape="spheres", seed=5)
+    assert scenario.contact.timestep_safety < execute.RETRY_TIMESTEP_SAFETY
+    real, calls = flume_mod.run_flume, []
+
+    def losing_at_the_default_step(sc, **kw):
+        calls.append(sc.contact.timestep_safety)
+        if sc.contact.timestep_safety < execute.RETRY_TIMESTEP_SAFETY:
+            raise StonesLost("LIGGGHTS failed (exit code 1)", None,
+                             "ERROR: Lost atoms: original 4 current 3")
+        return real(sc, **kw)
+
+    monkeypatch.setattr(flume_mod, "run_flume", losing_at_the_default_step)
+    store = str(tmp_path / "runs")
+    row = execute.run_task(scenario, store)
+    assert calls == [scenario.contact.timestep_safety, execute.RETRY_TIMESTEP_SAFETY]
+    assert row["timestep_safety"] == execute.RETRY_TIMESTEP_SAFETY and row["n_stones_lost"] == 0
+    calls.clear()                      # resumed: the retry is found, the original not re-run
+    assert execute.run_task(scenario, store) == row and calls == []
+    assert execute.retry_scenario(execute.retry_scenario(scenario)) is None   # retried once
+
+
 def test_failed_runs_are_listed_in_the_metrics(tmp_path):
     from liggghts_flume.campaign.execute import failure_record
     from liggghts_flume.campaign.results import write_results

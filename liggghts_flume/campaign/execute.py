@@ -22,7 +22,7 @@ import math
 import os
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from datetime import datetime, timezone
 from multiprocessing import get_context
 from pathlib import Path
@@ -31,7 +31,7 @@ from typing import Callable, Iterator, Sequence
 import pandas as pd
 
 from ..experiments.flume import run_key
-from ..errors import FlumeInputError, check_int
+from ..errors import FlumeInputError, StonesLost, check_int
 from ..runstore import RunStore
 from ..scenario import Scenario
 from .grid import scenario_keys
@@ -67,12 +67,40 @@ def run_path(scenario: Scenario, store: RunStore) -> Path:
     return store.path_for("flume", flume_run_key(scenario))
 
 
+# A run in which LIGGGHTS loses a stone is run once more with this many steps per shortest
+# contact (the default is 10).  Measured: the two campaign runs of 2026-12-12 that lost a clump
+# through the bed-wall corner at the toe (C1 45 deg and C2 60 deg, seed 2) kept every stone at
+# 30.  The retry is a run of its own (its own key), so resuming finds it.
+RETRY_TIMESTEP_SAFETY = 30.0
+
+
+def retry_scenario(scenario: Scenario) -> Scenario | None:
+    """The finer-step Scenario a lost-stone run is retried with, or None if it already is."""
+    if scenario.contact.timestep_safety >= RETRY_TIMESTEP_SAFETY:
+        return None
+    return scenario.replace(contact=replace(scenario.contact,
+                                            timestep_safety=RETRY_TIMESTEP_SAFETY))
+
+
 def run_task(scenario: Scenario, store_root: str, profile=None) -> dict:
-    """Run (or reuse) one flume run; return its runs.csv row.  The one task of every executor."""
+    """Run (or reuse) one flume run; return its runs.csv row.  The one task of every executor.
+
+    A run that loses a stone (:class:`StonesLost`) is retried once at
+    ``RETRY_TIMESTEP_SAFETY`` steps per contact; the row says which step it ran at."""
     from ..experiments.flume import run_flume
     from .results import run_row
 
-    record = run_flume(scenario, store=RunStore(store_root), profile=profile, progress=False)
+    store = RunStore(store_root)
+    finer = retry_scenario(scenario)
+    if (finer is not None and not (run_path(scenario, store) / "manifest.json").exists()
+            and (run_path(finer, store) / "manifest.json").exists()):
+        return run_row(run_path(finer, store))     # retried before: the original fails again
+    try:
+        record = run_flume(scenario, store=store, profile=profile, progress=False)
+    except StonesLost:
+        if finer is None:
+            raise
+        record = run_flume(finer, store=store, profile=profile, progress=False)
     return run_row(record.path)
 
 
@@ -199,7 +227,10 @@ def run_campaign(scenarios: Sequence[Scenario], *, out: Path | str = "results/ca
     keys = [scenario_keys(s) for s in scenarios]
     if len({tuple(k.values()) for k in keys}) != len(keys):
         raise FlumeInputError("scenarios", "...", "distinct (cluster, angle, offset, shape, seed)")
-    already = sum((run_path(s, store) / "manifest.json").exists() for s in scenarios)
+    already = sum((run_path(s, store) / "manifest.json").exists()
+                  or (retry_scenario(s) is not None
+                      and (run_path(retry_scenario(s), store) / "manifest.json").exists())
+                  for s in scenarios)
     started_utc = datetime.now(timezone.utc).isoformat(timespec="seconds")
     start = time.monotonic()
     workers = executor.workers

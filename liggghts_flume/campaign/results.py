@@ -34,7 +34,7 @@ RUN_COLUMNS = list(KEYS) + [
     "base_wall_force_N", "base_wall_raw_peak_N", "wall_impulse_Ns", "first_arrival_s",
     "wall_peak_time_s", *[f"{m}_fraction" for m in MODES], "travel_samples",
     "n_stones_inserted", "n_stones_lost", "simulated_time_s", "wallclock_s", "contact_source",
-    "created_utc", "run_dir"]
+    "timestep_safety", "created_utc", "run_dir"]
 SUMMARY_COLUMNS = CELL + ["sim_mean_N", "sim_sd_N", "n_seeds", "measured_mean_N",
                           "measured_sd_N", "z", "log_ratio"]
 
@@ -108,6 +108,7 @@ def run_row(run_dir: Path | str) -> dict:
     row.update(n_stones_inserted=m["n_stones_inserted"], n_stones_lost=m["n_stones_lost"],
                simulated_time_s=m["end_time_s"], wallclock_s=m["wallclock_s"],
                contact_source=m["parameters"]["contact"]["source"],
+               timestep_safety=float(m["parameters"]["contact"]["timestep_safety"]),
                created_utc=m["created_utc"], run_dir=str(Path(run_dir)))
     return {k: row[k] for k in RUN_COLUMNS}
 
