@@ -62,6 +62,13 @@ def find_error_line(text: str) -> str | None:
     return m.group(1).strip() if m else None
 
 
+def _thermo_headers(name: str) -> tuple[str, ...]:
+    """How LIGGGHTS may print a thermo column's name: as given, or without the ``v_``/``c_``/
+    ``f_`` prefix and cut to 8 characters (``v_t_release`` appears as ``t_releas``)."""
+    bare = name[2:] if name[:2] in ("v_", "c_", "f_") else name
+    return tuple(dict.fromkeys((name, bare, bare[:8])))
+
+
 class _ProgressReader(threading.Thread):
     """Reads LIGGGHTS' screen output, keeps it, and moves a progress bar by simulated time."""
 
@@ -80,8 +87,9 @@ class _ProgressReader(threading.Thread):
             if words[:1] == ["Step"]:
                 col = None
                 for name, off in self.time_columns.items():
-                    if name in words:
-                        col, offset = words.index(name), off
+                    for printed in _thermo_headers(name):
+                        if printed in words:
+                            col, offset = words.index(printed), off
             elif col is not None and len(words) > col and words[0].isdigit():
                 try:
                     t = float(words[col]) + offset

@@ -67,3 +67,18 @@ def test_run_store_never_recomputes_and_never_shows_unfinished(tmp_path):
     assert store.find("demo", {"x": 2}) is None
     assert not store.path_for("demo", {"x": 2}).exists()
     assert any(p.name.startswith(".tmp-demo-") for p in tmp_path.iterdir())
+
+
+@needs_liggghts
+def test_progress_bar_follows_the_simulated_time(tmp_path, capsys):
+    # LIGGGHTS prints the column v_t_release as "t_releas": the bar must still find it
+    (tmp_path / "in.liggghts").write_text(
+        "units si\natom_style granular\nboundary f f f\nregion d block 0 1 0 1 0 1\n"
+        "create_box 1 d\natom_modify sort 0 0.0\ntimestep 0.001\n"
+        "variable t_release equal step*dt\n"
+        "thermo_style custom step v_t_release atoms\nthermo 100\nrun 1000\n")
+    screen = execute(tmp_path, progress_total_s=1.0, time_columns={"v_t_release": 0.0},
+                     description="tiny")
+    assert "t_releas" in screen
+    err = capsys.readouterr().err
+    assert "1.00/1.00 s simulated" in err and "100%" in err
