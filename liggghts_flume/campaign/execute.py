@@ -41,9 +41,11 @@ from .results import runs_table, write_csv_atomic, write_results
 def failure_record(key: dict, err: BaseException) -> dict:
     """A failed run for metrics.json: its keys, the error, LIGGGHTS' error line, its directory
     (kept under runs/.tmp-* for inspection; never taken for a finished run)."""
-    return {**key, "error": f"{type(err).__name__}: {str(err).splitlines()[0] if str(err) else ''}",
+    first_line = (str(err).splitlines() or [""])[0]
+    run_dir = getattr(err, "run_dir", None)
+    return {**key, "error": f"{type(err).__name__}: {first_line}",
             "liggghts_error_line": getattr(err, "error_line", None),
-            "run_dir": str(getattr(err, "run_dir", "") or "") or None}
+            "run_dir": str(run_dir) if run_dir else None}
 
 
 class CampaignFailed(RuntimeError):
@@ -82,6 +84,15 @@ def retry_scenario(scenario: Scenario) -> Scenario | None:
                                             timestep_safety=RETRY_TIMESTEP_SAFETY))
 
 
+def finished_run(scenario: Scenario, store: RunStore) -> Path | None:
+    """The directory of ``scenario``'s finished run -- or of its finer-step retry, which exists
+    only because the original lost a stone -- or None."""
+    for s in (scenario, retry_scenario(scenario)):
+        if s is not None and store.find("flume", flume_run_key(s)) is not None:
+            return run_path(s, store)
+    return None
+
+
 def run_task(scenario: Scenario, store_root: str, profile=None) -> dict:
     """Run (or reuse) one flume run; return its runs.csv row.  The one task of every executor.
 
@@ -91,13 +102,13 @@ def run_task(scenario: Scenario, store_root: str, profile=None) -> dict:
     from .results import run_row
 
     store = RunStore(store_root)
-    finer = retry_scenario(scenario)
-    if (finer is not None and not (run_path(scenario, store) / "manifest.json").exists()
-            and (run_path(finer, store) / "manifest.json").exists()):
-        return run_row(run_path(finer, store))     # retried before: the original fails again
+    done = finished_run(scenario, store)     # a retried run is not tried at the default again
+    if done is not None:
+        return run_row(done)
     try:
         record = run_flume(scenario, store=store, profile=profile, progress=False)
     except StonesLost:
+        finer = retry_scenario(scenario)
         if finer is None:
             raise
         record = run_flume(finer, store=store, profile=profile, progress=False)
@@ -227,10 +238,7 @@ def run_campaign(scenarios: Sequence[Scenario], *, out: Path | str = "results/ca
     keys = [scenario_keys(s) for s in scenarios]
     if len({tuple(k.values()) for k in keys}) != len(keys):
         raise FlumeInputError("scenarios", "...", "distinct (cluster, angle, offset, shape, seed)")
-    already = sum((run_path(s, store) / "manifest.json").exists()
-                  or (retry_scenario(s) is not None
-                      and (run_path(retry_scenario(s), store) / "manifest.json").exists())
-                  for s in scenarios)
+    already = sum(finished_run(s, store) is not None for s in scenarios)
     started_utc = datetime.now(timezone.utc).isoformat(timespec="seconds")
     start = time.monotonic()
     workers = executor.workers

@@ -71,16 +71,14 @@ class Cause:
         if self.kind == "categorical":
             return [base] + [c for c in self.categories if c != base]
         if points is not None and not isinstance(points, int):
-            vals = [float(self.check(float(v))) for v in points]
-            return sorted(set([base] + [v for v in vals
-                                        if not math.isclose(v, base, rel_tol=0.05)]))
-        points = self.grid_points if points is None else points
-        if self.log_scale:
-            pts = [math.exp(x) for x in _linspace(math.log(self.lo), math.log(self.hi),
-                                                  points)]
+            pts = [float(self.check(float(v))) for v in points]
         else:
-            pts = _linspace(self.lo, self.hi, points)
-        pts = [min(max(float(f"{p:.6g}"), self.lo), self.hi) for p in pts]   # exp(log) noise
+            n = self.grid_points if points is None else points
+            if self.log_scale:
+                pts = [math.exp(x) for x in _linspace(math.log(self.lo), math.log(self.hi), n)]
+            else:
+                pts = _linspace(self.lo, self.hi, n)
+            pts = [min(max(float(f"{p:.6g}"), self.lo), self.hi) for p in pts]  # exp(log) noise
         return sorted(set([base] + [p for p in pts if not math.isclose(p, base, rel_tol=0.05)]))
 
     # --- effects -----------------------------------------------------------------------
