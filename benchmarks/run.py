@@ -79,7 +79,8 @@ def bench_deck_vs_handwritten(base: Scenario, work: Path, repeats: int) -> dict:
     facts = write_flume_inputs(base, run_dir)
     deck = (run_dir / "in.liggghts").read_text()
     # The hand-written deck includes the same meshes and stones verbatim.
-    mesh_lines = [l for l in deck.splitlines() if "mesh/surface/stress" in l or l.startswith("fix             walls")]
+    mesh_lines = [l for l in deck.splitlines()
+                  if re.match(r"fix\s+\S+ all mesh/surface", l) or l.startswith("fix             walls")]
     (run_dir / "meshes.in").write_text("\n".join(mesh_lines) + "\n")
     material_lines = [l for l in deck.splitlines()
                       if re.match(r"(fix\s+m\d+ all property/global|pair_style|pair_coeff)", l)]
@@ -209,6 +210,12 @@ def bench_default(work: Path, quick: bool) -> dict:
     write_flume_inputs(scenario, prep_dir)
     prep_warm = time.perf_counter() - t0
     t_total, run_dir, manifest = timed_flume(scenario, work)
+    # The first report of a process also imports pyvista and opens the EGL context (once a
+    # process: a campaign worker pays it once for all its runs); the per-run cost is the
+    # second report's, the same way the warm prepare is taken (packing cache filled).
+    t0 = time.perf_counter()
+    flume_report(run_dir, work / "report-first")
+    post_first = time.perf_counter() - t0
     t0 = time.perf_counter()
     flume_report(run_dir, work / "report")
     post = time.perf_counter() - t0
@@ -218,15 +225,43 @@ def bench_default(work: Path, quick: bool) -> dict:
     liggghts_s = manifest["wallclock_s"] - prep_warm
     return {"default_run_wallclock_s": manifest["wallclock_s"],
             "pipeline_overhead_fraction": (prep_warm + post) / liggghts_s,
+            "pipeline_overhead_fraction_first_run": (prep_cold + post_first) / liggghts_s,
             "output_mb_per_run": directory_mb(run_dir),
             "default_run": {"scenario": scenario.label, "spheres": manifest["n_spheres_expected"],
                             "simulated_s": manifest["end_time_s"], "timestep_s": manifest["timestep_s"],
                             "prepare_cold_s": prep_cold, "prepare_warm_s": prep_warm,
-                            "postprocess_s": post, "postprocess_without_render_s": post_norender,
+                            "postprocess_first_s": post_first, "postprocess_s": post,
+                            "postprocess_without_render_s": post_norender,
                             "liggghts_s": liggghts_s,
                             "files_mb": {k: round((run_dir / k).stat().st_size / 1e6, 2)
                                          for k in ("forces.txt", "contacts.txt", "bodies.txt",
                                                    "particles.txt")}}}
+
+
+def campaign_projection(default_run_s: float, speedup: float) -> dict:
+    """The 144-run campaign's wall-clock on 2 workers, projected two ways.
+
+    From the campaign's own run times (results/campaign/runs.csv: every scenario's simulated
+    length and cost), rescaled by this benchmark's default run against the campaign's runs of
+    the same scenario (C2 clumps 45 deg at the toe): that carries the machine's load then and
+    any code change since.  Without runs.csv: 144 default runs, half of them spheres at 1/3.
+    """
+    out = {"campaign_projection_simple_h": 144 * default_run_s * (0.5 + 0.5 / 3) / speedup / 3600}
+    runs_csv = ROOT / "results" / "campaign" / "runs.csv"
+    if runs_csv.exists():
+        import pandas as pd
+
+        runs = pd.read_csv(runs_csv)
+        same = runs[(runs["cluster"] == "C2") & (runs["shape"] == "clumps")
+                    & (runs["angle_deg"] == 45) & (runs["offset_m"] == 0)]
+        if len(same):
+            scale = default_run_s / float(same["wallclock_s"].mean())
+            out["campaign_projection_h"] = float(runs["wallclock_s"].sum()) * scale / speedup / 3600
+            out["campaign_projection_basis"] = {
+                "runs": int(len(runs)), "campaign_liggghts_h": float(runs["wallclock_s"].sum()) / 3600,
+                "campaign_default_case_s": float(same["wallclock_s"].mean()), "scale": scale}
+    out.setdefault("campaign_projection_h", out["campaign_projection_simple_h"])
+    return out
 
 
 def quick_scenario() -> Scenario:
@@ -253,6 +288,12 @@ def write_markdown(res: dict, path: Path) -> None:
             m = res[k]
             ok = m <= v if op == "<=" else m >= v
             lines.append(f"| `{k}` | {m:.3g} | {op} {v:g} | {'yes' if ok else 'no'} |")
+    if "pipeline_overhead_fraction_first_run" in res:
+        d = res["default_run"]
+        lines += ["", f"Overhead of the first run in a fresh process (pyvista import, EGL context, "
+                      f"cold packing cache): {res['pipeline_overhead_fraction_first_run']:.4f} "
+                      f"(post-processing {d['postprocess_first_s']:.2f} s against "
+                      f"{d['postprocess_s']:.2f} s a run after it)."]
     if "scaling" in res:
         s = res["scaling"]
         lines += ["", f"Cost per step against stones: exponent {s['stones_exponent']:.2f}; "
@@ -261,7 +302,9 @@ def write_markdown(res: dict, path: Path) -> None:
         lines.append(f"Time step margin: the chosen dt is {res['timestep']['dt_margin']:.1f}× below "
                      "the largest that ran sanely.")
     if "campaign_projection_h" in res:
-        lines.append(f"Projected 144-run campaign on this machine: {res['campaign_projection_h']:.1f} h.")
+        lines.append(f"Projected 144-run campaign on this machine, 2 workers: "
+                     f"{res['campaign_projection_h']:.1f} h (from the campaign's own run times; "
+                     f"{res.get('campaign_projection_simple_h', float('nan')):.1f} h as 144 default-like runs).")
     lines += ["", "Raw numbers: `benchmarks/results.json`."]
     path.write_text("\n".join(lines) + "\n")
 
@@ -314,9 +357,7 @@ def main(argv=None) -> int:
         res.update(bench_timestep_margin(base, work, sf))
         save()
     if "default_run_wallclock_s" in res and "two_worker_speedup" in res:
-        # 144 runs: half clumps (C1 and C2 alike ~ the default), half spheres (~1/3 of it)
-        per_run = res["default_run_wallclock_s"] * (0.5 + 0.5 / 3)
-        res["campaign_projection_h"] = 144 * per_run / res["two_worker_speedup"] / 3600
+        res.update(campaign_projection(res["default_run_wallclock_s"], res["two_worker_speedup"]))
     save()
     write_markdown(res, out / "results.md")
     shutil.rmtree(work, ignore_errors=True)

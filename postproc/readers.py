@@ -65,8 +65,10 @@ def _frames(path: Path, count_item: str, rows_item: str):
         i = j + 1 + n
 
 
-def _read_dump(path: Path | str, count_item: str, rows_item: str, what: str) -> pd.DataFrame:
+def _read_dump(path: Path | str, count_item: str, rows_item: str, what: str,
+               steps=None) -> pd.DataFrame:
     path = Path(path)
+    wanted = None if steps is None else {int(s) for s in steps}
     if not path.exists():
         raise ReadError(f"{path}: no such file ({what})")
     blocks, steps, columns = [], [], None
@@ -76,7 +78,7 @@ def _read_dump(path: Path | str, count_item: str, rows_item: str, what: str) -> 
                 columns = cols
             elif cols != columns:
                 raise ReadError(f"{path}: columns change at step {step}: {cols} vs {columns}")
-            if n:
+            if n and (wanted is None or step in wanted):
                 blocks.append(block)
                 steps.append(np.full(n, step, dtype=np.int64))
     except (ValueError, IndexError) as err:  # a truncated or foreign file
@@ -98,9 +100,10 @@ def read_dump_local(path: Path | str) -> pd.DataFrame:
     return _read_dump(path, "NUMBER OF ENTRIES", "ENTRIES", "dump local file")
 
 
-def read_dump_custom(path: Path | str) -> pd.DataFrame:
-    """All frames of a ``dump custom`` file, one row per atom, with a ``step`` column."""
-    return _read_dump(path, "NUMBER OF ATOMS", "ATOMS", "dump custom file")
+def read_dump_custom(path: Path | str, steps=None) -> pd.DataFrame:
+    """The frames of a ``dump custom`` file (all, or those at ``steps``), one row per atom,
+    with a ``step`` column."""
+    return _read_dump(path, "NUMBER OF ATOMS", "ATOMS", "dump custom file", steps)
 
 
 def dump_steps(path: Path | str) -> list[int]:

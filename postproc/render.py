@@ -10,6 +10,8 @@ import pandas as pd
 
 # Off-screen before pyvista builds a render window; VTK then uses EGL/OSMesa without a display.
 os.environ.setdefault("PYVISTA_OFF_SCREEN", "true")
+# Straight to EGL: VTK otherwise tries X first and logs "bad X server connection" on headless hosts.
+os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
 
 # Sphere glyph facets: 8 x 6 rendered 0.69 s against 1.1 s at 16 x 12 (C1 frame, software EGL);
 # a stone is 10-20 px across in the 1400 x 900 frame, where the facets do not show.

@@ -46,10 +46,8 @@ def flume_report(run_dir: Path | str, out: Path | str, *, render: bool = True) -
     if render:
         from .render import render_frame
 
-        particles = result.particles
-        times = np.unique(particles["t_s"].to_numpy())
-        t_frame = times[np.argmin(np.abs(times - t_peak))]
-        frame = particles[particles["t_s"] == t_frame]
+        frame = result.particle_frame(t_peak)
+        t_frame = float(frame["t_s"].iloc[0])
         figures["render"] = render_frame(
             result.path, frame, out / "render_peak.png",
             title=f"{title}\nt = {t_frame:.3f} s (sensed peak at {t_peak:.3f} s)").name

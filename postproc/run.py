@@ -51,6 +51,7 @@ class FlumeRunResult:
         self.manifest = json.loads((self.path / "manifest.json").read_text())
         self.parts = json.loads((self.path / "parts.json").read_text())
         self.dt_s = float(self.manifest["timestep_s"])
+        self._default_sensed: dict = {}
 
     # --- inputs -------------------------------------------------------------------------
     @property
@@ -95,6 +96,10 @@ class FlumeRunResult:
         if m is None or m.get("normal") is None:
             raise ReadError(f"{self.path}: part {part!r} has no single normal; "
                             f"flat parts: {[p['name'] for p in self.parts['meshes'] if p.get('normal')]}")
+        if not m.get("force_recorded", True):
+            raise ReadError(f"{self.path}: LIGGGHTS did not total the force on part {part!r} "
+                            "(a plain mesh/surface, see experiments.flume.FORCE_NOT_RECORDED); "
+                            "its contacts are in contacts.txt")
         n = np.asarray(m["normal"], float)
         df = self.forces_all if include_quench else self.forces
         f = df[[f"{part}_1", f"{part}_2", f"{part}_3"]].to_numpy()
@@ -109,10 +114,14 @@ class FlumeRunResult:
         pad_idx = [p.mesh_index for p in self.pads.values()]
         return df[df["mesh"].isin(pad_idx)].reset_index(drop=True)
 
+    @cached_property
+    def _contact_steps(self) -> np.ndarray:
+        return np.array(sorted(set(dump_steps(self.path / "contacts.txt"))), int)
+
     def cell_snapshots(self, pad: str) -> tuple[np.ndarray, np.ndarray]:
         """(snapshot times (s), per-cell normal force (N), shape (n_snapshots, n*n))."""
         info = self.pads[pad]
-        steps = np.array(sorted(set(dump_steps(self.path / "contacts.txt"))), int)
+        steps = self._contact_steps
         c = self.contacts[self.contacts["mesh"] == info.mesh_index]
         cells = info.triangle_cell[c["triangle"].to_numpy(int)]
         # force on the pad = -(force on the stone); compressive normal = -(F_pad . n)
@@ -123,12 +132,18 @@ class FlumeRunResult:
         return (steps - self.manifest["release_step"]) * self.dt_s, out
 
     def sense(self, pad: str, sensor: TactileSensor | None = None) -> SensedForce:
+        """What the pad's tactile sensor reads (the pad's default sensor unless given)."""
+        if sensor is None and pad in self._default_sensed:
+            return self._default_sensed[pad]   # a report and its summary both ask
         info = self.pads[pad]
-        sensor = sensor or TactileSensor(capacity_pa=info.capacity_pa)
+        tactile = sensor or TactileSensor(capacity_pa=info.capacity_pa)
         t = self.forces["t_s"].to_numpy()
         snap_t, snap = self.cell_snapshots(pad)
-        return sensor.sense(t, self.normal_force(pad), cell_area_m2=info.cell_area_m2,
-                            snapshot_t=snap_t, snapshot_cells=snap)
+        sensed = tactile.sense(t, self.normal_force(pad), cell_area_m2=info.cell_area_m2,
+                               snapshot_t=snap_t, snapshot_cells=snap)
+        if sensor is None:
+            self._default_sensed[pad] = sensed
+        return sensed
 
     @cached_property
     def bodies(self) -> pd.DataFrame:
@@ -146,7 +161,20 @@ class FlumeRunResult:
 
     @cached_property
     def particles(self) -> pd.DataFrame:
+        """Every sphere's position (m), velocity (m/s) and radius (m) in every frame."""
         df = read_dump_custom(self.path / "particles.txt")
+        df["t_s"] = (df["step"] - self.manifest["release_step"]) * self.dt_s
+        return df
+
+    def particle_frame(self, t_s: float) -> pd.DataFrame:
+        """The particle frame nearest ``t_s`` (s after the release), parsing that frame only
+        (the default run's particles.txt is 8 MB; a render needs one of its 90 frames)."""
+        steps = np.array(dump_steps(self.path / "particles.txt"))
+        if steps.size == 0:
+            raise ReadError(f"{self.path / 'particles.txt'}: no frames")
+        times = (steps - self.manifest["release_step"]) * self.dt_s
+        step = steps[np.argmin(np.abs(times - t_s))]
+        df = read_dump_custom(self.path / "particles.txt", steps=[step])
         df["t_s"] = (df["step"] - self.manifest["release_step"]) * self.dt_s
         return df
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -16,13 +17,19 @@ from .sensor import TactileSensor
 def measured_cell(cluster: str, angle_deg: float, offset_m: float, location: str
                   ) -> tuple[float, float] | None:
     """(mean, sample SD) of the paper's three tests for one cell, or None if not measured."""
-    table = summarize_impact_forces(read_impact_forces())
+    table = _paper_cells()
     hit = table[(table["cluster"] == cluster) & np.isclose(table["angle_deg"], angle_deg)
                 & np.isclose(table["offset_m"], offset_m) & (table["location"] == location)]
     if hit.empty:
         return None
     row = hit.iloc[0]
     return float(row["mean_N"]), float(row["sd_N"])
+
+
+@lru_cache(maxsize=1)
+def _paper_cells() -> pd.DataFrame:
+    # read once a process: a report asks for two cells, a campaign for hundreds
+    return summarize_impact_forces(read_impact_forces())
 
 
 def impulse_Ns(t_s: np.ndarray, force_N: np.ndarray) -> float:

@@ -8,6 +8,7 @@ import pytest
 from liggghts_flume.contact import ContactModel
 from liggghts_flume.experiments.flume import run_flume
 from liggghts_flume.runstore import RunStore
+from postproc.readers import ReadError, read_dump_local
 from postproc.run import FlumeRunResult
 from postproc.statics import resting_load
 from postproc.summary import flume_summary
@@ -90,3 +91,26 @@ def test_a_finished_run_is_reused_not_recomputed(finished):
     again = run_flume(scenario, store=store, progress=False)
     assert again.path == record.path
     assert again.manifest["created_utc"] == record.manifest["created_utc"]
+
+
+def test_forces_are_totalled_for_every_part_but_the_sheet(finished):
+    _, _, _, result = finished
+    parts = result.mesh_names
+    recorded = {c[:-2] for c in result.forces_all.columns if c[-2:] in ("_1", "_2", "_3")}
+    assert "sheet" in parts and recorded == set(parts) - {"sheet"}
+    with pytest.raises(ReadError, match="did not total the force on part 'sheet'"):
+        result.normal_force("sheet")
+    # the stones still touch it: its contacts are dumped with the pads'
+    raw = read_dump_local(result.path / "contacts.txt")
+    assert (raw.iloc[:, 1].astype(int) == parts.index("sheet")).sum() > 10
+
+
+def test_one_particle_frame_is_the_nearest_frame_of_the_whole_dump(finished):
+    _, _, _, result = finished
+    every = result.particles
+    times = np.unique(every["t_s"].to_numpy())
+    target = 0.5 * (times[2] + times[3]) - 1e-9          # just nearer the third frame
+    frame = result.particle_frame(target)
+    expected = every[every["t_s"] == times[2]].reset_index(drop=True)
+    assert frame["t_s"].nunique() == 1 and frame["t_s"].iloc[0] == times[2]
+    np.testing.assert_array_equal(frame.to_numpy(), expected.to_numpy())

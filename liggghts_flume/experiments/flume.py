@@ -27,6 +27,12 @@ FILES = {"forces": "forces.txt", "contacts": "contacts.txt", "bodies": "bodies.t
          "particles": "particles.txt",
          "final_walls": "final_walls.txt", "final_pairs": "final_pairs.txt",
          "final_particles": "final_particles.txt"}
+# Parts whose force LIGGGHTS does not total: 'mesh/surface' instead of 'mesh/surface/stress'.
+# The stress mesh updates every triangle every step; for the 2,906-triangle sheet that was
+# 1.8 s of a 19.9 s run (benchmarks, bed case), with particles, bodies and contacts
+# bit-identical without it.  No analysis reads the sheet's force (statics and impacts use
+# the pads); stone-sheet contacts are still in contacts.txt.
+FORCE_NOT_RECORDED = frozenset({"sheet"})
 
 
 def _steps(interval_s: float, dt: float) -> int:
@@ -92,13 +98,14 @@ def write_flume_inputs(scenario: Scenario, run_dir: Path) -> dict:
                                                 margin_m=0.002)
     meshes = []
     for name in names:
-        # Keep LIGGGHTS' default 'stress on': with 'stress off' the mesh's total force
-        # f_ID[1..3] is not computed either (measured: all zero), and we need the totals.
+        # Keep LIGGGHTS' default 'stress on' where a total is wanted: with 'stress off' the
+        # mesh's total force f_ID[1..3] is not computed either (measured: all zero).
         extra = ""
         if name == "door":
             ref = flume.parts()["door"].centroid
             extra = "reference_point " + " ".join(fmt(v) for v in ref)
-        meshes.append({"id": name, "file": f"meshes/{stl[name].name}", "extra": extra})
+        meshes.append({"id": name, "file": f"meshes/{stl[name].name}", "extra": extra,
+                       "stress": name not in FORCE_NOT_RECORDED})
 
     context = dict(
         title=scenario.label,
@@ -147,7 +154,8 @@ def write_flume_inputs(scenario: Scenario, run_dir: Path) -> dict:
     normals = flume.part_normals()
     for name in names:
         entry = {"name": name, "file": f"meshes/{stl[name].name}",
-                 "triangles": int(len(meshes_by_name[name].faces)), "normal": normals[name]}
+                 "triangles": int(len(meshes_by_name[name].faces)), "normal": normals[name],
+                 "force_recorded": name not in FORCE_NOT_RECORDED}
         if name in pads:
             entry["pad"] = flume.pad_layout(name).to_dict()
         parts["meshes"].append(entry)
