@@ -167,6 +167,18 @@ def test_a_run_that_loses_a_stone_is_retried_at_a_finer_step(tmp_path, monkeypat
     assert execute.run_task(scenario, store) == row and calls == []
     assert execute.retry_scenario(execute.retry_scenario(scenario)) is None   # retried once
 
+    # the diagnosis gets its runs the same way: retried, found on resuming
+    from liggghts_flume.diagnosis.causes import SensorSettings
+    from liggghts_flume.diagnosis.predict import _task
+
+    calls.clear()
+    out = _task(scenario, store, (SensorSettings(),))
+    assert calls == [] and out["run_dir"] == row["run_dir"] and out["observations"][0]["wall"] > 0
+    other = scenario.replace(seed=6)
+    out = _task(other, store, (SensorSettings(),))
+    assert calls == [other.contact.timestep_safety, execute.RETRY_TIMESTEP_SAFETY]
+    assert out["run_dir"] != row["run_dir"] and out["observations"][0]["wall"] >= 0
+
 
 def test_failed_runs_are_listed_in_the_metrics(tmp_path):
     from liggghts_flume.campaign.execute import failure_record

@@ -93,18 +93,17 @@ def finished_run(scenario: Scenario, store: RunStore) -> Path | None:
     return None
 
 
-def run_task(scenario: Scenario, store_root: str, profile=None) -> dict:
-    """Run (or reuse) one flume run; return its runs.csv row.  The one task of every executor.
+def run_or_retry(scenario: Scenario, store: RunStore, profile=None) -> Path:
+    """The finished run of ``scenario`` (found, or run now): the directory.
 
     A run that loses a stone (:class:`StonesLost`) is retried once at
-    ``RETRY_TIMESTEP_SAFETY`` steps per contact; the row says which step it ran at."""
+    ``RETRY_TIMESTEP_SAFETY`` steps per contact; its manifest says which step it ran at.
+    The campaign and the diagnosis both get their runs here."""
     from ..experiments.flume import run_flume
-    from .results import run_row
 
-    store = RunStore(store_root)
     done = finished_run(scenario, store)     # a retried run is not tried at the default again
     if done is not None:
-        return run_row(done)
+        return done
     try:
         record = run_flume(scenario, store=store, profile=profile, progress=False)
     except StonesLost:
@@ -112,7 +111,15 @@ def run_task(scenario: Scenario, store_root: str, profile=None) -> dict:
         if finer is None:
             raise
         record = run_flume(finer, store=store, profile=profile, progress=False)
-    return run_row(record.path)
+    return record.path
+
+
+def run_task(scenario: Scenario, store_root: str, profile=None) -> dict:
+    """Run (or reuse, or retry finer: :func:`run_or_retry`) one flume run; return its
+    runs.csv row.  The one task of every executor."""
+    from .results import run_row
+
+    return run_row(run_or_retry(scenario, RunStore(store_root), profile))
 
 
 Outcome = tuple[int, dict | None, BaseException | None]

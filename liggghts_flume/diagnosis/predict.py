@@ -8,6 +8,7 @@ pool, one LIGGGHTS per worker, with a progress bar.
 
 from __future__ import annotations
 
+import json
 import math
 import os
 from pathlib import Path
@@ -15,7 +16,7 @@ from typing import Sequence
 
 from tqdm import tqdm
 
-from ..campaign.execute import LocalPool
+from ..campaign.execute import LocalPool, run_or_retry
 from ..errors import SolverFailed
 from ..runstore import RunStore
 from ..scenario import Scenario
@@ -46,14 +47,14 @@ def observe(run_dir: Path | str, sensors: Sequence[SensorSettings]) -> list[dict
 
 
 def _task(scenario: Scenario, store_root: str, sensors: tuple[SensorSettings, ...]) -> dict:
-    """Worker: run (or reuse) one flume run and observe it under each sensor model."""
-    from ..experiments.flume import run_flume
-
-    rec = run_flume(scenario, store=RunStore(store_root), progress=False)
-    if rec.manifest.get("n_stones_lost", 0):
-        raise SolverFailed(f"{rec.manifest['n_stones_lost']} stones lost", rec.path)
-    return {"run_dir": str(rec.path), "observations": observe(rec.path, sensors),
-            "wallclock_s": rec.manifest.get("wallclock_s")}
+    """Worker: run (or reuse) one flume run and observe it under each sensor model; a run
+    that loses a stone is retried at a finer step, as in the campaign."""
+    path = run_or_retry(scenario, RunStore(store_root))
+    manifest = json.loads((path / "manifest.json").read_text())
+    if manifest.get("n_stones_lost", 0):
+        raise SolverFailed(f"{manifest['n_stones_lost']} stones lost", path)
+    return {"run_dir": str(path), "observations": observe(path, sensors),
+            "wallclock_s": manifest.get("wallclock_s")}
 
 
 def run_and_observe(jobs: list[tuple[Scenario, tuple[SensorSettings, ...]]], *,
