@@ -4,6 +4,12 @@ From the final contact snapshot (every wall and stone-stone contact), stones are
 piles (connected by stone-stone contacts).  A pile whose wall contacts are all on the given
 pads rests on them alone; at rest, static equilibrium says the pads then carry exactly its
 weight.  Piles that also lean on other parts are reported separately with their share.
+
+"At rest" is the caller's to check, with ``RestingLoad.max_speed_m_s``: a stone still rocking or
+rolling over its own corners loads the pad with its weight minus m * a_z.  In the reduced test
+case (six C1 stones) after a 0.3 s quench two stones still rolled at 3-7 cm/s and the pads read
+8.78 N for 8.88 N of stones (8.42 N on another machine); after 0.8 s every stone was below 4 mm/s
+and they read 8.882 N.
 """
 
 from __future__ import annotations
@@ -32,6 +38,7 @@ class RestingLoad:
     n_closed_piles: int
     n_open_piles: int
     n_stones_closed: int
+    max_speed_m_s: float        # fastest sphere of the piles touching the pads (0 if none)
 
 
 def resting_load(result: FlumeRunResult, pads: list[str], window_s: float = 0.05) -> RestingLoad:
@@ -59,11 +66,16 @@ def resting_load(result: FlumeRunResult, pads: list[str], window_s: float = 0.05
     for body, mesh in zip(wall_body, walls["mesh"].astype(int)):
         touches.setdefault(label[body], set()).add(mesh)
 
+    speed = np.sqrt(atoms["vx"] ** 2 + atoms["vy"] ** 2 + atoms["vz"] ** 2)
+    body_speed = speed.groupby(atoms[body_col].astype(int)).max()
+
     closed_weight, open_force, n_closed, n_open, n_stones = 0.0, 0.0, 0, 0, 0
+    max_speed = 0.0
     for pile, meshes in touches.items():
         if not meshes & pad_idx:
             continue
         members = np.flatnonzero(label == pile)
+        max_speed = max(max_speed, float(body_speed.loc[bodies[members]].max()))
         if meshes <= pad_idx:
             n_closed += 1
             n_stones += members.size
@@ -79,4 +91,4 @@ def resting_load(result: FlumeRunResult, pads: list[str], window_s: float = 0.05
     t = result.forces_all["t_s"].to_numpy()
     last = t >= t[-1] - window_s
     pad_force = float(sum(result.normal_force(p, include_quench=True)[last].mean() for p in pads))
-    return RestingLoad(pad_force, closed_weight, open_force, n_closed, n_open, n_stones)
+    return RestingLoad(pad_force, closed_weight, open_force, n_closed, n_open, n_stones, max_speed)

@@ -173,6 +173,21 @@ def test_clump_mass_and_inertia_from_mesh(clusters, name):
         assert np.allclose(m.center_mass, 0.0, atol=1e-9 * t.d_eq_m)   # template origin = mesh COM
         assert np.all(np.linalg.eigvalsh(t.inertia_kg_m2) > 0)
         assert np.allclose(t.inertia_kg_m2, t.inertia_kg_m2.T)
+        # principal frame: the products of inertia are exactly 0, not CPU-dependent round-off
+        assert np.count_nonzero(t.inertia_kg_m2 - np.diag(np.diag(t.inertia_kg_m2))) == 0
+
+
+def test_principal_frame_inertia_drops_round_off_only():
+    from liggghts_flume.rocks.templates import principal_frame_inertia
+
+    box = trimesh.creation.box(extents=(0.1, 0.06, 0.03))
+    box.density = RHO
+    tilted = box.copy()
+    tilted.apply_transform(trimesh.transformations.rotation_matrix(0.3, (1.0, 1.0, 0.0)))
+    real = np.asarray(tilted.moment_inertia)            # products of inertia 0.9-6 % of the trace
+    assert np.array_equal(principal_frame_inertia(real), real)
+    noisy = np.diag([8e-5, 1.4e-4, 1.7e-4]) + 3.5e-21 * (np.ones((3, 3)) - np.eye(3))
+    assert np.array_equal(principal_frame_inertia(noisy), np.diag([8e-5, 1.4e-4, 1.7e-4]))
 
 
 @pytest.mark.parametrize("name", NAMES)

@@ -141,6 +141,25 @@ class StoneTemplate:
     __hash__ = None
 
 
+def principal_frame_inertia(tensor) -> np.ndarray:
+    """``tensor`` (kg m^2, of a mesh already turned to its principal axes) with its off-diagonal
+    round-off set to zero.
+
+    After ``shapes.normalise_mesh`` the off-diagonals are 1e-17 of the diagonal: round-off whose
+    bits depend on the CPU's BLAS/LAPACK code path (two Xeon machines, same wheels, gave
+    -3.6e-21 and -1.9e-21 kg m^2 for one Ixy). LIGGGHTS diagonalises the tensor it is given, so
+    those bits turn each body's axes by ~1e-17 rad, and made the same case's deck (and so its run
+    key) differ between machines.
+    Entries below 1e-12 of the trace are that noise; a real product of inertia is far above it.
+    """
+    t = np.array(tensor, dtype=float)
+    t = 0.5 * (t + t.T)
+    noise = np.abs(t) < 1e-12 * np.trace(t)
+    off = ~np.eye(3, dtype=bool)
+    t[noise & off] = 0.0
+    return t
+
+
 def mesh_template(name, shape_id, size_class, count, unit_mesh, unit_packing, d_eq, density) -> StoneTemplate:
     """Template for a normalised shape (d_eq = 1, COM at 0) scaled to ``d_eq``."""
     mesh = unit_mesh.copy()
@@ -149,7 +168,7 @@ def mesh_template(name, shape_id, size_class, count, unit_mesh, unit_packing, d_
     pk = unit_packing.scaled(d_eq)
     return StoneTemplate(
         name=name, shape_id=shape_id, spheres=pk.spheres, mass_kg=float(mesh.mass),
-        inertia_kg_m2=np.asarray(mesh.moment_inertia), volume_m3=float(mesh.volume),
+        inertia_kg_m2=principal_frame_inertia(mesh.moment_inertia), volume_m3=float(mesh.volume),
         sphere_union_volume_m3=pk.union_volume, count=count, mesh=mesh, size_class=size_class,
         d_eq_m=d_eq, axes_m=np.sort(mesh.extents)[::-1], union_centroid_m=pk.union_centroid,
         max_protrusion_m=pk.max_protrusion, shape_error=pk.symmetric_difference,
