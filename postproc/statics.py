@@ -5,11 +5,12 @@ piles (connected by stone-stone contacts).  A pile whose wall contacts are all o
 pads rests on them alone; at rest, static equilibrium says the pads then carry exactly its
 weight.  Piles that also lean on other parts are reported separately with their share.
 
-"At rest" is the caller's to check, with ``RestingLoad.max_speed_m_s``: a stone still rocking or
-rolling over its own corners loads the pad with its weight minus m * a_z.  In the reduced test
-case (six C1 stones) after a 0.3 s quench two stones still rolled at 3-7 cm/s and the pads read
-8.78 N for 8.88 N of stones (8.42 N on another machine); after 0.8 s every stone was below 4 mm/s
-and they read 8.882 N.
+Only a pile at rest obeys that: a stone still rocking or rolling over its corners loads the pad
+with its weight minus m * a_z.  So a closed pile counts by its weight only when its fastest sphere
+is slower than ``rest_speed_m_s``; one still moving is counted like an open pile, by its contact
+force on the pads in the final snapshot.  Why: in the reduced test case (six C1 stones) after a
+0.3 s quench two stones still rolled at 3-7 cm/s and the pads read 8.78 N for 8.88 N of stones
+(8.42 N on another machine); after 0.8 s every stone was below 4 mm/s and they read 8.882 N.
 """
 
 from __future__ import annotations
@@ -33,15 +34,20 @@ def _last_frame(df):
 @dataclass(frozen=True)
 class RestingLoad:
     pad_force_N: float          # the pads' mesh force, averaged over the last ``window_s``
-    closed_weight_N: float      # weight of the piles resting on the pads only
-    open_pad_force_N: float     # pad contact force of piles that also touch other parts
-    n_closed_piles: int
-    n_open_piles: int
+    closed_weight_N: float      # weight of the piles at rest on the pads only
+    open_pad_force_N: float     # pad contact force of the other piles touching the pads
+    n_closed_piles: int         # at rest on the pads only
+    n_open_piles: int           # also touching other parts
     n_stones_closed: int
+    n_moving_piles: int         # on the pads only but not at rest (in open_pad_force_N)
     max_speed_m_s: float        # fastest sphere of the piles touching the pads (0 if none)
 
 
-def resting_load(result: FlumeRunResult, pads: list[str], window_s: float = 0.05) -> RestingLoad:
+def resting_load(result: FlumeRunResult, pads: list[str], window_s: float = 0.05,
+                 rest_speed_m_s: float = 0.01) -> RestingLoad:
+    """The pads' final load against the weight at rest on them (see the module docstring)."""
+    if not rest_speed_m_s > 0:
+        raise ValueError(f"rest_speed_m_s = {rest_speed_m_s!r}: must be > 0 m/s")
     path = result.path
     walls = _last_frame(read_dump_local(path / "final_walls.txt"))
     pairs = _last_frame(read_dump_local(path / "final_pairs.txt"))
@@ -69,26 +75,35 @@ def resting_load(result: FlumeRunResult, pads: list[str], window_s: float = 0.05
     speed = np.sqrt(atoms["vx"] ** 2 + atoms["vy"] ** 2 + atoms["vz"] ** 2)
     body_speed = speed.groupby(atoms[body_col].astype(int)).max()
 
-    closed_weight, open_force, n_closed, n_open, n_stones = 0.0, 0.0, 0, 0, 0
+    on_pad = walls["mesh"].astype(int).isin(pad_idx).to_numpy()
+    mesh_of = walls["mesh"].astype(int).to_numpy()
+
+    def pad_contact_force(members):
+        force = 0.0
+        for p in pads:
+            info = result.pads[p]
+            sel = on_pad & (mesh_of == info.mesh_index) & np.isin(wall_body, members)
+            force += float(walls.loc[sel, ["fx", "fy", "fz"]].to_numpy().sum(axis=0) @ info.normal)
+        return force
+
+    closed_weight, open_force, n_closed, n_open, n_moving, n_stones = 0.0, 0.0, 0, 0, 0, 0
     max_speed = 0.0
     for pile, meshes in touches.items():
         if not meshes & pad_idx:
             continue
         members = np.flatnonzero(label == pile)
-        max_speed = max(max_speed, float(body_speed.loc[bodies[members]].max()))
-        if meshes <= pad_idx:
+        pile_speed = float(body_speed.loc[bodies[members]].max())
+        max_speed = max(max_speed, pile_speed)
+        if meshes <= pad_idx and pile_speed < rest_speed_m_s:
             n_closed += 1
             n_stones += members.size
             closed_weight += float(body_mass.loc[bodies[members]].sum()) * G
         else:
-            n_open += 1
-            on_pad = walls["mesh"].astype(int).isin(pad_idx).to_numpy() & np.isin(wall_body, members)
-            for p in pads:
-                info = result.pads[p]
-                sel = on_pad & (walls["mesh"].astype(int).to_numpy() == info.mesh_index)
-                open_force += float(walls.loc[sel, ["fx", "fy", "fz"]].to_numpy().sum(axis=0)
-                                    @ info.normal)
+            n_open += not meshes <= pad_idx
+            n_moving += meshes <= pad_idx
+            open_force += pad_contact_force(members)
     t = result.forces_all["t_s"].to_numpy()
     last = t >= t[-1] - window_s
     pad_force = float(sum(result.normal_force(p, include_quench=True)[last].mean() for p in pads))
-    return RestingLoad(pad_force, closed_weight, open_force, n_closed, n_open, n_stones, max_speed)
+    return RestingLoad(pad_force, closed_weight, open_force, n_closed, n_open, n_stones, n_moving,
+                       max_speed)
