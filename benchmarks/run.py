@@ -120,17 +120,21 @@ def _one(args):
     return t
 
 
-def bench_two_workers(cases: list[Scenario], work: Path) -> dict:
-    t0 = time.perf_counter()
-    serial = [_one((s, work / "w1")) for s in cases]
-    t_serial = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    with ProcessPoolExecutor(max_workers=2) as pool:
-        list(pool.map(_one, [(s, work / "w2") for s in cases]))
-    t_pool = time.perf_counter() - t0
-    return {"two_worker_speedup": t_serial / t_pool,
-            "two_workers": {"runs": len(cases), "one_worker_s": t_serial, "two_workers_s": t_pool,
-                            "per_run_s": serial}}
+def bench_two_workers(cases: list[Scenario], work: Path, repeats: int) -> dict:
+    """The same runs on one worker, then on two, ``repeats`` pairs alternated."""
+    serial, pooled, per_run = [], [], []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        per_run.append([_one((s, work / "w1")) for s in cases])
+        serial.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        with ProcessPoolExecutor(max_workers=2) as pool:
+            list(pool.map(_one, [(s, work / "w2") for s in cases]))
+        pooled.append(time.perf_counter() - t0)
+    ratio = [a / b for a, b in zip(serial, pooled)]
+    return {"two_worker_speedup": statistics.median(ratio),
+            "two_workers": {"runs": len(cases), "one_worker_s": serial, "two_workers_s": pooled,
+                            "ratio_per_pair": ratio, "per_run_s": per_run}}
 
 
 def bench_bed(base: Scenario, work: Path, repeats: int) -> dict:
@@ -192,8 +196,9 @@ def directory_mb(path: Path) -> float:
     return sum(p.stat().st_size for p in path.rglob("*") if p.is_file()) / 1e6
 
 
-def bench_default(work: Path, quick: bool) -> dict:
-    """The default run (C2, 99 clumps, 45 deg, wall at the toe) and the pipeline's own cost."""
+def bench_default(work: Path, quick: bool, repeats: int) -> dict:
+    """The default run (C2, 99 clumps, 45 deg, wall at the toe) and the pipeline's own cost,
+    ``repeats`` times; the figures are the medians, the lists keep every repeat."""
     from postproc.report import flume_report
     from liggghts_flume.rocks import cluster as cluster_mod
 
@@ -206,30 +211,39 @@ def bench_default(work: Path, quick: bool) -> dict:
     write_flume_inputs(scenario, prep_dir)
     prep_cold = time.perf_counter() - t0
     shutil.rmtree(prep_dir)
-    t0 = time.perf_counter()
-    write_flume_inputs(scenario, prep_dir)
-    prep_warm = time.perf_counter() - t0
-    t_total, run_dir, manifest = timed_flume(scenario, work)
-    # The first report of a process also imports pyvista and opens the EGL context (once a
-    # process: a campaign worker pays it once for all its runs); the per-run cost is the
-    # second report's, the same way the warm prepare is taken (packing cache filled).
-    t0 = time.perf_counter()
-    flume_report(run_dir, work / "report-first")
-    post_first = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    flume_report(run_dir, work / "report")
-    post = time.perf_counter() - t0
+    wall, prep, post, fraction = [], [], [], []
+    post_first = post_norender = None
+    for k in range(repeats):
+        t0 = time.perf_counter()
+        write_flume_inputs(scenario, work / f"prep{k}")
+        prep.append(time.perf_counter() - t0)
+        t_total, run_dir, manifest = timed_flume(scenario, work)
+        if post_first is None:
+            # The first report of a process also imports pyvista and opens the EGL context (once
+            # a process: a campaign worker pays it once for all its runs); the per-run cost is
+            # the later reports', the same way the warm prepare is taken (packing cache filled).
+            t0 = time.perf_counter()
+            flume_report(run_dir, work / "report-first")
+            post_first = time.perf_counter() - t0
+            first = (manifest, run_dir)
+        t0 = time.perf_counter()
+        flume_report(run_dir, work / f"report{k}")
+        post.append(time.perf_counter() - t0)
+        wall.append(manifest["wallclock_s"])
+        fraction.append((prep[-1] + post[-1]) / (manifest["wallclock_s"] - prep[-1]))
+    manifest, run_dir = first
     t0 = time.perf_counter()
     flume_report(run_dir, work / "report-norender", render=False)
     post_norender = time.perf_counter() - t0
-    liggghts_s = manifest["wallclock_s"] - prep_warm
-    return {"default_run_wallclock_s": manifest["wallclock_s"],
-            "pipeline_overhead_fraction": (prep_warm + post) / liggghts_s,
-            "pipeline_overhead_fraction_first_run": (prep_cold + post_first) / liggghts_s,
+    liggghts_s = [w - p for w, p in zip(wall, prep)]
+    return {"default_run_wallclock_s": statistics.median(wall),
+            "pipeline_overhead_fraction": statistics.median(fraction),
+            "pipeline_overhead_fraction_first_run": (prep_cold + post_first) / liggghts_s[0],
             "output_mb_per_run": directory_mb(run_dir),
             "default_run": {"scenario": scenario.label, "spheres": manifest["n_spheres_expected"],
                             "simulated_s": manifest["end_time_s"], "timestep_s": manifest["timestep_s"],
-                            "prepare_cold_s": prep_cold, "prepare_warm_s": prep_warm,
+                            "wallclock_s": wall, "overhead_fraction": fraction,
+                            "prepare_cold_s": prep_cold, "prepare_warm_s": prep,
                             "postprocess_first_s": post_first, "postprocess_s": post,
                             "postprocess_without_render_s": post_norender,
                             "liggghts_s": liggghts_s,
@@ -270,10 +284,34 @@ def quick_scenario() -> Scenario:
                     n_stones=4, control=short_control(0.05, 0.05))
 
 
+def cpu_model() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
 def machine() -> dict:
     return {"python": platform.python_version(), "platform": platform.platform(),
             "cpus": os.cpu_count(), "processor": platform.processor() or platform.machine(),
-            "liggghts": liggghts_version()}
+            "cpu_model": cpu_model(), "liggghts": liggghts_version()}
+
+
+# each headline figure and where its per-repeat values are kept in results.json
+REPEATS = {"pipeline_overhead_fraction": ("default_run", "overhead_fraction"),
+           "deck_vs_handwritten_throughput_ratio": ("deck_vs_handwritten", "ratio_per_pair"),
+           "two_worker_speedup": ("two_workers", "ratio_per_pair"),
+           "perforated_vs_smooth_cost_ratio": ("bed", "ratio_per_pair"),
+           "default_run_wallclock_s": ("default_run", "wallclock_s")}
+
+
+def repeats_of(res: dict, key: str) -> list[float]:
+    group, field = REPEATS.get(key, (None, None))
+    values = res.get(group, {}).get(field) if group else None
+    return list(values) if isinstance(values, list) else [res[key]]
 
 
 def write_markdown(res: dict, path: Path) -> None:
@@ -282,18 +320,21 @@ def write_markdown(res: dict, path: Path) -> None:
                "two_worker_speedup": (">=", 1.8), "perforated_vs_smooth_cost_ratio": ("<=", 1.5),
                "output_mb_per_run": ("<=", 30.0), "default_run_wallclock_s": ("<=", 90.0)}
     lines = ["# Benchmarks", "", f"Machine: {res['machine']}", "",
-             "| figure | measured | target | met |", "|---|---|---|---|"]
+             "Median of the repeats (each ratio taken pair by pair, A and B alternated), with the "
+             "minimum and maximum.", "",
+             "| figure | median | min | max | repeats | target | met |", "|---|---|---|---|---|---|---|"]
     for k, (op, v) in targets.items():
         if k in res:
-            m = res[k]
+            m, reps = res[k], repeats_of(res, k)
             ok = m <= v if op == "<=" else m >= v
-            lines.append(f"| `{k}` | {m:.3g} | {op} {v:g} | {'yes' if ok else 'no'} |")
+            lines.append(f"| `{k}` | {m:.3g} | {min(reps):.3g} | {max(reps):.3g} | {len(reps)} "
+                         f"| {op} {v:g} | {'yes' if ok else 'no'} |")
     if "pipeline_overhead_fraction_first_run" in res:
         d = res["default_run"]
         lines += ["", f"Overhead of the first run in a fresh process (pyvista import, EGL context, "
                       f"cold packing cache): {res['pipeline_overhead_fraction_first_run']:.4f} "
                       f"(post-processing {d['postprocess_first_s']:.2f} s against "
-                      f"{d['postprocess_s']:.2f} s a run after it)."]
+                      f"{statistics.median(np.atleast_1d(d['postprocess_s'])):.2f} s a run after it)."]
     if "scaling" in res:
         s = res["scaling"]
         lines += ["", f"Cost per step against stones: exponent {s['stones_exponent']:.2f}; "
@@ -334,10 +375,10 @@ def main(argv=None) -> int:
     if "workers" in only:   # first: the figure most sensitive to other load on the machine
         cases = [base.replace(seed=k) for k in range(1, 3 if a.quick else 5)]
         _one((cases[0].replace(seed=99), work / "warm"))   # warm caches outside the timing
-        res.update(bench_two_workers(cases, work))
+        res.update(bench_two_workers(cases, work, reps))
         save()
     if "default" in only:
-        res.update(bench_default(work, a.quick))
+        res.update(bench_default(work, a.quick, reps))
         save()
     if "deck" in only:
         res.update(bench_deck_vs_handwritten(base, work, reps))
