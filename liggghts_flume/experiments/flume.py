@@ -110,9 +110,12 @@ def write_flume_inputs(scenario: Scenario, run_dir: Path) -> dict:
     context = dict(
         title=scenario.label,
         domain=[fmt(v) for v in flume.domain_bounds(margin_m=0.15)],
-        # skin 0.25 r_min (2 mm): 0.75 r_min ran the C1 flow 5 % faster (41.0 vs 43.5 s) but the
-        # reduced case's deposit then did not come to rest (static checks off by 26 %): kept 2 mm
-        skin_m=fmt(max(0.25 * min_radius, 0.002)),
+        # neighbour skin at least 4 mm (clump spheres: r_min 7.3 mm in C2): against 2 mm, 0.86 of
+        # the time on the bed benchmark and 0.97 on the default run (farm-bench, 3 pairs,
+        # 2026-12-15), half the neighbour builds; exact either way (rebuilt when any sphere moved
+        # skin/2).  The "deposit not at rest" once blamed on a larger skin was the statics
+        # check counting rolling stones (postproc/statics.py), not the skin.
+        skin_m=fmt(max(0.25 * min_radius, 0.004)),
         contact=dict(youngs=fmt(contact.youngs_modulus_pa), poisson=fmt(contact.poisson_ratio),
                      e=fmt(contact.restitution_input), e_wall=fmt(contact.wall_restitution_input),
                      mu=fmt(contact.friction), mu_wall=fmt(contact.wall_friction_input),
