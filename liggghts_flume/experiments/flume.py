@@ -28,7 +28,7 @@ FILES = {"forces": "forces.txt", "contacts": "contacts.txt", "bodies": "bodies.t
          "final_walls": "final_walls.txt", "final_pairs": "final_pairs.txt",
          "final_particles": "final_particles.txt"}
 # Parts whose force LIGGGHTS does not total: 'mesh/surface' instead of 'mesh/surface/stress'.
-# The stress mesh updates every triangle every step; for the 2,906-triangle sheet that was
+# The stress mesh updates every triangle every step; for the sheet (then 2,906 triangles) that was
 # 1.8 s of a 19.9 s run (benchmarks, bed case), with particles, bodies and contacts
 # bit-identical without it.  No analysis reads the sheet's force (statics and impacts use
 # the pads); stone-sheet contacts are still in contacts.txt.

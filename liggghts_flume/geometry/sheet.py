@@ -37,7 +37,12 @@ from scipy.spatial import cKDTree
 
 from .mesh2d import conforming_mesh, even_odd_inside
 
-SHEET_MIN_ANGLE_DEG = 25.0   # refinement target; LIGGGHTS dislikes slivers
+# Refinement target.  LIGGGHTS only warns below 0.5 deg, and the sheet's extra cost grows with its
+# triangles (6-sided holes, 18 % fewer triangles: 0.936 of the perforated run's time), so the
+# target is the lowest that keeps triangles well-shaped: 20 deg with no interior seeds gives 2,142
+# triangles (smallest angle 21.8 deg) where 25 deg with the lattice's Voronoi vertices as seeds gave
+# 2,906 (26.3 deg).  Same surface, same holes: only the triangulation of the flat top differs.
+SHEET_MIN_ANGLE_DEG = 20.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -98,10 +103,9 @@ def sheet_mesh_2d(length: float, width: float, diameter: float, pitch: float,
                   segments: int) -> SheetMesh2D:
     """The sheet's top surface, triangulated: rectangle minus the clipped hole polygons.
 
-    Seeds: the hole polygons plus the lattice's Voronoi vertices (the points farthest from
-    the holes), then Delaunay refinement to >= SHEET_MIN_ANGLE_DEG.  That is ~14
-    triangles per hole, 2,900 for the paper's sheet (a 14,900-triangle sheet made
-    LIGGGHTS 3x slower).
+    Vertices: the hole polygons and the sheet's corners only, then Delaunay refinement to
+    >= SHEET_MIN_ANGLE_DEG.  That is ~11 triangles per hole, 2,142 for the paper's sheet (a
+    14,900-triangle sheet made LIGGGHTS 3x slower; see SHEET_MIN_ANGLE_DEG).
     """
     r, half = diameter / 2.0, width / 2.0
     centres = hole_centres(length, width, diameter, pitch)
@@ -157,9 +161,7 @@ def sheet_mesh_2d(length: float, width: float, diameter: float, pitch: float,
             ok &= ~even_odd_inside(hole_edges[j], x)
         return ok
 
-    seeds = _voronoi_seeds(centres, pitch, r, width, length)
-    mesh_pts, tris = conforming_mesh(np.vstack([pts, seeds]), np.array(sorted(segs)), inside,
-                                     SHEET_MIN_ANGLE_DEG)
+    mesh_pts, tris = conforming_mesh(pts, np.array(sorted(segs)), inside, SHEET_MIN_ANGLE_DEG)
     for a in (mesh_pts, tris, centres):
         a.setflags(write=False)
     return SheetMesh2D(mesh_pts, tris, centres, holes)
@@ -180,20 +182,3 @@ def _tidy(poly: np.ndarray, width: float, length: float, tol: float) -> np.ndarr
     if len(out) > 1 and np.hypot(*(out[0] - out[-1])) <= tol:
         out.pop()
     return np.array(out)
-
-
-def _voronoi_seeds(centres, pitch, r, width, length) -> np.ndarray:
-    """Voronoi vertices of the (unbounded) hole lattice that are well inside the sheet and
-    clear of every hole: interior seeds that keep the refinement lean."""
-    if len(centres) == 0:
-        return np.zeros((0, 2))
-    a, b = pitch / math.sqrt(3.0), pitch / (2.0 * math.sqrt(3.0))
-    offsets = np.array([(a, 0.0), (-a, 0.0), (b, pitch / 2), (-b, pitch / 2),
-                        (b, -pitch / 2), (-b, -pitch / 2)])
-    cand = np.unique(np.round((centres[:, None, :] + offsets[None]).reshape(-1, 2), 10), axis=0)
-    gap = 0.25 * (pitch - 2 * r)
-    keep = ((cand[:, 0] > -width / 2 + gap) & (cand[:, 0] < width / 2 - gap)
-            & (cand[:, 1] > gap) & (cand[:, 1] < length - gap))
-    cand = cand[keep]
-    d, _ = cKDTree(centres).query(cand)
-    return cand[d > r + gap]
