@@ -212,13 +212,13 @@ def bench_default(work: Path, quick: bool, repeats: int) -> dict:
     prep_cold = time.perf_counter() - t0
     shutil.rmtree(prep_dir)
     wall, prep, post, fraction = [], [], [], []
-    post_first = post_norender = None
+    post_first = first = None
     for k in range(repeats):
         t0 = time.perf_counter()
         write_flume_inputs(scenario, work / f"prep{k}")
         prep.append(time.perf_counter() - t0)
-        t_total, run_dir, manifest = timed_flume(scenario, work)
-        if post_first is None:
+        _, run_dir, manifest = timed_flume(scenario, work)
+        if first is None:
             # The first report of a process also imports pyvista and opens the EGL context (once
             # a process: a campaign worker pays it once for all its runs); the per-run cost is
             # the later reports', the same way the warm prepare is taken (packing cache filled).

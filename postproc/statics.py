@@ -21,6 +21,8 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
+from liggghts_flume.errors import check_positive
+
 from .readers import read_dump_custom, read_dump_local
 from .run import FlumeRunResult
 
@@ -46,8 +48,7 @@ class RestingLoad:
 def resting_load(result: FlumeRunResult, pads: list[str], window_s: float = 0.05,
                  rest_speed_m_s: float = 0.01) -> RestingLoad:
     """The pads' final load against the weight at rest on them (see the module docstring)."""
-    if not rest_speed_m_s > 0:
-        raise ValueError(f"rest_speed_m_s = {rest_speed_m_s!r}: must be > 0 m/s")
+    check_positive("rest_speed_m_s", rest_speed_m_s, "m/s")
     path = result.path
     walls = _last_frame(read_dump_local(path / "final_walls.txt"))
     pairs = _last_frame(read_dump_local(path / "final_pairs.txt"))
@@ -68,15 +69,15 @@ def resting_load(result: FlumeRunResult, pads: list[str], window_s: float = 0.05
 
     pad_idx = {result.pads[p].mesh_index for p in pads}
     wall_body = np.array([index[atom_body[int(x)]] for x in walls["atom"]], dtype=int)
+    mesh_of = walls["mesh"].astype(int).to_numpy()
     touches = {}
-    for body, mesh in zip(wall_body, walls["mesh"].astype(int)):
+    for body, mesh in zip(wall_body, mesh_of):
         touches.setdefault(label[body], set()).add(mesh)
 
     speed = np.sqrt(atoms["vx"] ** 2 + atoms["vy"] ** 2 + atoms["vz"] ** 2)
     body_speed = speed.groupby(atoms[body_col].astype(int)).max()
 
-    on_pad = walls["mesh"].astype(int).isin(pad_idx).to_numpy()
-    mesh_of = walls["mesh"].astype(int).to_numpy()
+    on_pad = np.isin(mesh_of, list(pad_idx))
 
     def pad_contact_force(members):
         force = 0.0
@@ -94,13 +95,14 @@ def resting_load(result: FlumeRunResult, pads: list[str], window_s: float = 0.05
         members = np.flatnonzero(label == pile)
         pile_speed = float(body_speed.loc[bodies[members]].max())
         max_speed = max(max_speed, pile_speed)
-        if meshes <= pad_idx and pile_speed < rest_speed_m_s:
+        on_pads_only = meshes <= pad_idx
+        if on_pads_only and pile_speed < rest_speed_m_s:
             n_closed += 1
             n_stones += members.size
             closed_weight += float(body_mass.loc[bodies[members]].sum()) * G
         else:
-            n_open += not meshes <= pad_idx
-            n_moving += meshes <= pad_idx
+            n_moving += on_pads_only
+            n_open += not on_pads_only
             open_force += pad_contact_force(members)
     t = result.forces_all["t_s"].to_numpy()
     last = t >= t[-1] - window_s
