@@ -85,6 +85,12 @@ class ContactModel:
     damping_ratio: float = 0.28            # Table 6 normal critical damping ratio (M_d = 3)
     restitution: float | None = None       # LIGGGHTS input COR; None = Eq. 19 of damping_ratio
     wall_restitution: float | None = None  # stone-surface input COR; None = same as restitution
+    # The run-out floor (the base beyond the toe and the landing pads on it) and the wall pad
+    # are surfaces of their own (their own LIGGGHTS atom types); None = the flume surface's
+    # value, as in the paper, which gives every surface one material.
+    runout_friction: float | None = None
+    runout_restitution: float | None = None
+    wall_pad_restitution: float | None = None
     no_tension: bool = True                # PFC M_d = 3 -> LIGGGHTS limitForce on
     rolling_friction: float = 0.0          # 0 = off (the paper used none); epsd2 when > 0
     poisson_ratio: float = 0.25            # assumption: typical rock; only enters Y <-> Y*
@@ -110,6 +116,11 @@ class ContactModel:
             check_range("restitution", self.restitution, 0.0, 1.0, lo_open=True)
         if self.wall_restitution is not None:
             check_range("wall_restitution", self.wall_restitution, 0.0, 1.0, lo_open=True)
+        if self.runout_friction is not None:
+            check_range("runout_friction", self.runout_friction, 0.0, 10.0, lo_open=True)
+        for name in ("runout_restitution", "wall_pad_restitution"):
+            if getattr(self, name) is not None:
+                check_range(name, getattr(self, name), 0.0, 1.0, lo_open=True)
         if not isinstance(self.no_tension, bool):
             raise check_choice("no_tension", self.no_tension, (True, False))
         check_range("rolling_friction", self.rolling_friction, 0.0, 1.0)
@@ -142,6 +153,33 @@ class ContactModel:
         return self.friction if self.wall_friction is None else self.wall_friction
 
     @property
+    def runout_friction_input(self) -> float:
+        return self.wall_friction_input if self.runout_friction is None else self.runout_friction
+
+    @property
+    def runout_restitution_input(self) -> float:
+        return (self.wall_restitution_input if self.runout_restitution is None
+                else self.runout_restitution)
+
+    @property
+    def wall_pad_restitution_input(self) -> float:
+        return (self.wall_restitution_input if self.wall_pad_restitution is None
+                else self.wall_pad_restitution)
+
+    def surfaces(self, kinds: tuple[str, ...] = ("flume",)) -> list[dict]:
+        """Stone-surface (restitution, friction) of each mesh material, in atom-type order
+        (types 2, 3, ...): ``flume`` (sheet, bed, walls of the chute, box, door, barrier
+        frame), ``runout`` (the run-out floor and its landing pads), ``wall_pad``."""
+        values = {"flume": (self.wall_restitution_input, self.wall_friction_input),
+                  "runout": (self.runout_restitution_input, self.runout_friction_input),
+                  "wall_pad": (self.wall_pad_restitution_input, self.wall_friction_input)}
+        out = []
+        for k in kinds:
+            check_choice("surface", k, tuple(values))
+            out.append({"name": k, "e": values[k][0], "mu": values[k][1]})
+        return out
+
+    @property
     def reference_mass_kg(self) -> float:
         return self.density_kg_m3 * 4.0 / 3.0 * math.pi * self.reference_radius_m ** 3
 
@@ -167,7 +205,9 @@ class ContactModel:
 
     def contact_time_s(self, radius_eff_m: float, mass_eff_kg: float) -> float:
         """Duration of a linear spring-dashpot contact: pi sqrt(m/kn) / sqrt(1 - beta^2)."""
-        beta = damping_ratio_from_cor(min(self.restitution_input, self.wall_restitution_input))
+        beta = damping_ratio_from_cor(min(self.restitution_input, self.wall_restitution_input,
+                                          self.runout_restitution_input,
+                                          self.wall_pad_restitution_input))
         return math.pi * math.sqrt(mass_eff_kg / self.kn(radius_eff_m, mass_eff_kg)) / math.sqrt(
             1.0 - beta ** 2)
 
@@ -192,6 +232,9 @@ class ContactModel:
             "wall_restitution_input": self.wall_restitution_input,
             "friction": self.friction,
             "wall_friction_input": self.wall_friction_input,
+            "runout_friction_input": self.runout_friction_input,
+            "runout_restitution_input": self.runout_restitution_input,
+            "wall_pad_restitution_input": self.wall_pad_restitution_input,
             "kn_reference_N_m": self.kn(self.reference_radius_m, self.reference_mass_kg),
             "pfc_kn_reference_N_m": pfc_kn_ball_facet(self.reference_radius_m,
                                                       self.effective_modulus_pa),

@@ -61,6 +61,19 @@ def fmt(x: float) -> str:
     return f"{float(x):.10g}"
 
 
+def contact_context(contact, dt: float, surfaces: tuple[str, ...] = ("flume",)) -> dict:
+    """The ``materials`` / ``meshes`` macro values of a ContactModel: one material per
+    surface kind (atom types 2, 3, ... in ``surfaces`` order)."""
+    return dict(youngs=fmt(contact.youngs_modulus_pa), poisson=fmt(contact.poisson_ratio),
+                e=fmt(contact.restitution_input),
+                surfaces=[{"name": s["name"], "e": fmt(s["e"]), "mu": fmt(s["mu"])}
+                          for s in contact.surfaces(surfaces)],
+                mu=fmt(contact.friction),
+                v_char=fmt(contact.characteristic_velocity_m_s),
+                rolling=fmt(contact.rolling_friction) if contact.rolling_friction > 0 else "",
+                limit_force="on" if contact.no_tension else "off", dt=fmt(dt))
+
+
 def is_prime(n: int) -> bool:
     if n < 2:
         return False

@@ -46,8 +46,8 @@ def test_deck_carries_the_contact_parameters(tmp_path):
     scenario = reduced_scenario(contact=ContactModel(friction=0.5, restitution=0.25))
     write_flume_inputs(scenario, tmp_path)
     deck = (tmp_path / "in.liggghts").read_text()
-    assert "coefficientFriction peratomtypepair 2 0.5 0.5 0.5 0.5" in deck
-    assert "coefficientRestitution peratomtypepair 2 0.25 0.25 0.25 0.25" in deck
+    assert "coefficientFriction peratomtypepair 4 " + " ".join(["0.5"] * 16) in deck
+    assert "coefficientRestitution peratomtypepair 4 " + " ".join(["0.25"] * 16) in deck
     assert "limitForce on" in deck
     for name in scenario.flume.part_names:
         assert (tmp_path / "meshes" / f"{name}.stl").exists()
@@ -60,3 +60,25 @@ def test_spheres_deck_uses_plain_spheres(tmp_path):
     assert "particletemplate/sphere" in deck and "fix             integrate all nve/sphere" in deck
     assert "multisphere" not in deck.replace("ke/multisphere", "")
     assert facts["n_spheres_expected"] == facts["n_stones_expected"] == 6
+
+
+def test_runout_floor_and_wall_pad_are_materials_of_their_own(tmp_path):
+    """Types 2/3/4 = chute, run-out floor (base and landing pads), wall pad; a run-out
+    friction reaches only the stone-type-3 pair of the friction matrix."""
+    from liggghts_flume.contact import ContactModel
+
+    write_flume_inputs(reduced_scenario(contact=ContactModel(runout_friction=0.9,
+                                                             runout_restitution=0.1)),
+                       tmp_path)
+    deck = (tmp_path / "in.liggghts").read_text()
+    assert "create_box      4 domain" in deck
+    lines = {ln.split()[1]: ln.split() for ln in deck.splitlines() if ln.startswith("fix")}
+    mesh_type = {ln.split()[1]: ln.split()[ln.split().index("type") + 1]
+                 for ln in deck.splitlines() if "mesh/surface" in ln}
+    assert mesh_type["runout_base"] == "3" and mesh_type["wall_pad"] == "4"
+    assert mesh_type["sheet"] == "2" and mesh_type["door"] == "2"
+    assert all(mesh_type[p] == "3" for p in mesh_type if p.startswith("base_pad"))
+    mu = lines["m4"][lines["m4"].index("peratomtypepair") + 2:]
+    e = lines["m3"][lines["m3"].index("peratomtypepair") + 2:]
+    assert len(mu) == 16 and mu[2] == mu[8] == "0.9" and mu[1] == mu[3] == "0.38"
+    assert e[2] == e[8] == "0.1" and e[1] != "0.1"

@@ -25,7 +25,7 @@ from postproc.travel_modes import MODES, run_travel_modes
 from .grid import KEYS
 
 ARRIVAL_THRESHOLD_N = 1.0    # first arrival: raw wall-pad force (20 kHz box-car) above this
-FORCE_FLOOR_N = 0.1          # log ratios use max(sim, this): a run with no force stays finite
+from ..scoring import FORCE_FLOOR_N  # one home for the floor (1 N)
 MEASURED_TESTS = 3           # the lab's repetitions per cell (Tables 2 and 3)
 CELL = ["cluster", "angle_deg", "offset_m", "location", "shape"]
 

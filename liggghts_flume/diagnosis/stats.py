@@ -29,11 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import optimize, stats
 
-FORCE_FLOOR_N = 1.0      # forces below this count as this (log of zero; pads resolve ~1 N)
-
-
-def log_force(f) -> np.ndarray:
-    return np.log(np.maximum(np.asarray(f, float), FORCE_FLOOR_N))
+from ..scoring import FORCE_FLOOR_N, log_force  # noqa: F401  (one home: scoring.py)
 
 
 def pooled_variance(groups) -> tuple[float, int]:

@@ -52,7 +52,7 @@ import numpy as np
 import pandas as pd
 
 from ..contact import GRAVITY_M_S2, ContactModel, cor_from_damping_ratio, damping_ratio_from_cor
-from ..deck import fmt, prime_seed, render, templates_digest
+from ..deck import contact_context, fmt, prime_seed, render, templates_digest
 from ..errors import SolverFailed, StonesLost, check_choice, check_int, check_positive, check_range
 from ..geometry.mesh2d import grid
 from ..geometry.meshes import join, planar_mesh, write_ascii_stl
@@ -167,16 +167,6 @@ def flume_timestep(contact: ContactModel, templates) -> float:
     min_radius = min(float(t.spheres[:, 3].min()) for t in templates)
     min_mass = min(t.mass_kg for t in templates)
     return contact.timestep_s(min_radius, min_mass)
-
-
-def contact_context(contact: ContactModel, dt: float) -> dict:
-    """The ``materials`` / ``meshes`` macro values (as the flume deck gets them)."""
-    return dict(youngs=fmt(contact.youngs_modulus_pa), poisson=fmt(contact.poisson_ratio),
-                e=fmt(contact.restitution_input), e_wall=fmt(contact.wall_restitution_input),
-                mu=fmt(contact.friction), mu_wall=fmt(contact.wall_friction_input),
-                v_char=fmt(contact.characteristic_velocity_m_s),
-                rolling=fmt(contact.rolling_friction) if contact.rolling_friction > 0 else "",
-                limit_force="on" if contact.no_tension else "off", dt=fmt(dt))
 
 
 def write_templates(templates, shape: str, seed: int, run_dir: Path, counts=None) -> list[dict]:

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..deck import fmt, prime_seed, render, templates_digest
+from ..deck import contact_context, fmt, prime_seed, render, templates_digest
 from ..errors import SolverFailed, StonesLost
 from ..rocks import build_cluster, cluster_spec
 from ..runner import Profile, execute, liggghts_version
@@ -33,6 +33,17 @@ FILES = {"forces": "forces.txt", "contacts": "contacts.txt", "bodies": "bodies.t
 # bit-identical without it.  No analysis reads the sheet's force (statics and impacts use
 # the pads); stone-sheet contacts are still in contacts.txt.
 FORCE_NOT_RECORDED = frozenset({"sheet"})
+
+# Mesh materials (atom types 2, 3, 4): the chute and its walls, the run-out floor with its
+# landing pads, the wall pad.  With ContactModel's defaults all three have the flume's values.
+SURFACES = ("flume", "runout", "wall_pad")
+
+
+def surface_of(part: str) -> str:
+    """The material of a flume part."""
+    if part == "runout_base" or part.startswith("base_pad"):
+        return "runout"
+    return "wall_pad" if part == "wall_pad" else "flume"
 
 
 def _steps(interval_s: float, dt: float) -> int:
@@ -105,7 +116,8 @@ def write_flume_inputs(scenario: Scenario, run_dir: Path) -> dict:
             ref = flume.parts()["door"].centroid
             extra = "reference_point " + " ".join(fmt(v) for v in ref)
         meshes.append({"id": name, "file": f"meshes/{stl[name].name}", "extra": extra,
-                       "stress": name not in FORCE_NOT_RECORDED})
+                       "stress": name not in FORCE_NOT_RECORDED,
+                       "type": 2 + SURFACES.index(surface_of(name))})
 
     context = dict(
         title=scenario.label,
@@ -118,12 +130,7 @@ def write_flume_inputs(scenario: Scenario, run_dir: Path) -> dict:
         # scenario.  Kept at 2 mm until the diagnosis separates them robustly.  (The unsettled
         # deposit once blamed on a larger skin was the statics check counting rolling stones.)
         skin_m=fmt(max(0.25 * min_radius, 0.002)),
-        contact=dict(youngs=fmt(contact.youngs_modulus_pa), poisson=fmt(contact.poisson_ratio),
-                     e=fmt(contact.restitution_input), e_wall=fmt(contact.wall_restitution_input),
-                     mu=fmt(contact.friction), mu_wall=fmt(contact.wall_friction_input),
-                     v_char=fmt(contact.characteristic_velocity_m_s),
-                     rolling=fmt(contact.rolling_friction) if contact.rolling_friction > 0 else "",
-                     limit_force="on" if contact.no_tension else "off", dt=fmt(dt)),
+        contact=contact_context(contact, dt, SURFACES),
         meshes=meshes,
         stones=dict(multisphere=scenario.shape == "clumps", density=fmt(contact.density_kg_m3),
                     templates=t_ctx),

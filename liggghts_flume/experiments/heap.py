@@ -45,12 +45,12 @@ from pathlib import Path
 import numpy as np
 
 from ..contact import ContactModel
-from ..deck import fmt, render, templates_digest
+from ..deck import contact_context, fmt, render, templates_digest
 from ..errors import (FlumeInputError, SolverFailed, StonesLost, check_choice, check_int,
                       check_positive, check_range)
 from ..runner import Profile, execute, liggghts_version
 from ..runstore import RunRecord, RunStore
-from .drop import (X, Y, Z, bounding_radius, contact_context, flume_timestep, rect, write_mesh,
+from .drop import (X, Y, Z, bounding_radius, flume_timestep, rect, write_mesh,
                    write_templates)
 
 SHAPES = ("clumps", "spheres")

@@ -131,8 +131,8 @@ def register(cls):
     return cls
 
 
-_MODULES = ("shape", "rolling_friction", "friction", "restitution", "bed", "sensor_window",
-            "sensor_capacity")
+_MODULES = ("shape", "rolling_friction", "friction", "restitution", "bed", "runout_friction",
+            "runout_restitution", "sensor_window", "sensor_capacity")
 for _m in _MODULES:
     importlib.import_module(f"{__name__}.{_m}")
 

@@ -1,0 +1,19 @@
+"""``runout_friction``: sliding friction between the stones and the run-out floor (the base
+beyond the toe and the landing pads on it), a material of its own (atom type 3).  The paper
+lines only the chute with ebonite; the landing area is covered by tactile pads whose polymer
+cover grips a stone more than the sheet does.  A higher value stops stones between the toe and
+a set-back wall.  Needs new runs."""
+
+from . import ContactCause, register
+
+
+@register
+class RunoutFriction(ContactCause):
+    name = "runout_friction"
+    meaning = "stone-run-out-floor sliding friction (base and landing pads; chute unchanged)"
+    parameter = "stone-run-out friction coefficient (-)"
+    # 0.1 (wet glass) to 1.5 (rubber on rock); the chute's calibrated value is 0.38
+    lo, hi = 0.1, 1.5
+
+    contact_field = "runout_friction"
+    baseline_property = "runout_friction_input"

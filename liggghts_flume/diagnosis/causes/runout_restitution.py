@@ -1,0 +1,16 @@
+"""``runout_restitution``: the restitution input of stones landing on the run-out floor (the
+base and the landing pads: a compliant dielectric under a polymer cover, not the ebonite of
+the drop tests, which the paper did on the sheet to spare the pads).  Needs new runs."""
+
+from . import ContactCause, register
+
+
+@register
+class RunoutRestitution(ContactCause):
+    name = "runout_restitution"
+    meaning = "stone-run-out-floor coefficient of restitution (LIGGGHTS input; no-tension)"
+    parameter = "stone-run-out restitution input (-)"
+    lo, hi = 0.06, 0.5        # as ``restitution``: hooke's floor, lost stones above 0.5
+
+    contact_field = "runout_restitution"
+    baseline_property = "runout_restitution_input"

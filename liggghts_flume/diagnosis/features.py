@@ -1,0 +1,201 @@
+"""What each finished run contributes to a diagnosis, as a compact table.
+
+For every run and measured location (the wall pad, and the landing pad before the wall) the
+expected sensed peak (``postproc.pad_response``) on a grid of pad models: every combination of
+
+* the frame: integrating over a window at 100 frames/s (``SENSOR_WINDOWS_S``), or an
+  instantaneous scan at a frame rate (``SCAN_RATES_HZ``);
+* the dielectric's response time (``RESPONSE_TIMES_S``, 0 = none);
+* the wall cells' capacity (``CAPACITIES_KPA``; landing cells keep the rated ratio 138/345).
+
+The ranges are what a capacitive tactile array could have, wide enough that a fit to Tables
+2-3 closes inside them (issue 15: a search that ends at its range's end is not a finding).
+The table, with the runs' identities (cluster, angle, offset, shape, seed and the model's
+run-cause values), is all the fits and the forward selection read: committed as
+``results/diagnosis/features.csv.gz`` it lets a fresh clone diagnose without LIGGGHTS.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from concurrent.futures import ProcessPoolExecutor
+from multiprocessing import get_context
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from tqdm import tqdm
+
+from ..errors import ReadError
+
+# The baseline pad: integrating frames of 10 ms at 100 Hz, no lag, the rated capacities.
+BASE_RATE_HZ = 100.0
+BASE_WINDOW_S = 0.01
+BASE_RESPONSE_S = 0.0
+BASE_CAPACITY_KPA = 345.0
+BASE_TO_WALL_CAPACITY = 138.0 / 345.0          # the paper's landing / wall pad ratings
+
+SENSOR_WINDOWS_S = (0.001, 0.002, 0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0)
+SCAN_RATES_HZ = (1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0, 1000.0, 2000.0)
+RESPONSE_TIMES_S = (0.0, 1e-4, 3e-4, 1e-3, 3e-3, 0.01, 0.03, 0.1, 0.3, 1.0)
+CAPACITIES_KPA = (3.0, 10.0, 30.0, 100.0, 345.0, 1000.0, 3000.0)
+
+LOCATION_PAD = {"wall": "wall_pad", "base": "base_pad_wall"}
+# run causes: the contact inputs LIGGGHTS was given (a variant run differs from its shape's
+# baseline in one of them, or in the bed)
+RUN_CAUSE_COLUMNS = ("friction", "wall_friction", "runout_friction", "restitution",
+                     "wall_restitution", "runout_restitution", "rolling_friction")
+IDENTITY = ("run_key", "cluster", "angle_deg", "offset_m", "shape", "seed", "bed",
+            *RUN_CAUSE_COLUMNS, "timestep_safety", "n_stones", "n_stones_lost")
+
+
+def frame_specs() -> list[tuple[str, float, float]]:
+    """(frame, rate_hz, window_s) of every frame in the grid."""
+    return ([("integrate", BASE_RATE_HZ, w) for w in SENSOR_WINDOWS_S]
+            + [("scan", f, 0.0) for f in SCAN_RATES_HZ])
+
+
+def run_identity(result) -> dict:
+    p = result.params
+    m = result.manifest
+    c = m.get("contact_derived") or {}
+    wall_mu = c.get("wall_friction_input", c.get("friction"))
+    wall_e = c.get("wall_restitution_input", c.get("restitution_input"))
+    # runs written before the run-out floor was its own material had one surface material:
+    # their run-out values are the flume's (the deck gave every mesh type 2)
+    return {"run_key": m["key"], "cluster": p["cluster"],
+            "angle_deg": float(p["flume"]["slope_angle_deg"]),
+            "offset_m": float(p["flume"]["wall_offset_m"]), "shape": p["shape"],
+            "seed": int(p["seed"]), "bed": p["flume"]["bed"],
+            "friction": _r(c.get("friction")), "wall_friction": _r(wall_mu),
+            "runout_friction": _r(c.get("runout_friction_input", wall_mu)),
+            "restitution": _r(c.get("restitution_input")), "wall_restitution": _r(wall_e),
+            "runout_restitution": _r(c.get("runout_restitution_input", wall_e)),
+            "rolling_friction": _r((p.get("contact") or {}).get("rolling_friction")),
+            "timestep_safety": m.get("timestep_safety"),
+            "n_stones": m.get("n_stones_inserted"), "n_stones_lost": m.get("n_stones_lost")}
+
+
+def _r(v):
+    return None if v is None else float(f"{float(v):.6g}")
+
+
+def run_features(run_dir: Path | str) -> pd.DataFrame:
+    """The sensed peaks of one run on the whole pad-model grid (one row per model and
+    location)."""
+    from postproc.pad_response import PadModel, PadSignal
+    from postproc.run import FlumeRunResult
+
+    result = FlumeRunResult(run_dir)
+    ident = run_identity(result)
+    rows = []
+    for loc, pad in LOCATION_PAD.items():
+        if pad not in result.pads:
+            continue
+        signal = PadSignal.from_run(result, pad)
+        ratio = 1.0 if loc == "wall" else BASE_TO_WALL_CAPACITY
+        for frame, rate, window in frame_specs():
+            for tau in RESPONSE_TIMES_S:
+                for cap in CAPACITIES_KPA:
+                    model = PadModel(frame=frame, rate_hz=rate, window_s=window or 1.0,
+                                     response_time_s=tau, capacity_pa=cap * 1e3 * ratio)
+                    rows.append((loc, frame, rate, window, tau, cap,
+                                 signal.expected_peak(model)))
+    df = pd.DataFrame(rows, columns=["location", "frame", "rate_hz", "window_s",
+                                     "response_time_s", "wall_capacity_kpa", "peak_N"])
+    for k, v in ident.items():
+        df[k] = v
+    return df[list(IDENTITY) + [c for c in df.columns if c not in IDENTITY]]
+
+
+def features_digest() -> str:
+    """Hash of the code and grid that make a run's features: part of each cached table's name,
+    so a change to the pad model or the grid recomputes them."""
+    import hashlib
+
+    import postproc.pad_response as pr
+
+    h = hashlib.sha256()
+    for path in (Path(__file__), Path(pr.__file__)):
+        h.update(path.read_bytes())
+    h.update(json.dumps(describe_grid(), sort_keys=True).encode())
+    return h.hexdigest()[:12]
+
+
+def _features_or_error(run_dir: str, cache_dir: str | None):
+    cached = None
+    if cache_dir:
+        cached = Path(cache_dir) / f"{Path(run_dir).name}-{features_digest()}.csv.gz"
+        if cached.exists():
+            return pd.read_csv(cached), None
+    try:
+        df = run_features(run_dir)
+    except ReadError as exc:                 # a damaged run is named, never a silent NaN
+        return None, f"{run_dir}: {exc}"
+    if cached is not None:
+        write_features(df, cached)
+    return df, None
+
+
+def collect_features(run_dirs: list, *, workers: int | None = None,
+                     cache_dir: Path | str | None = None) -> pd.DataFrame:
+    """``run_features`` of every run, on a process pool, with a progress bar; a run that
+    cannot be read raises ReadError naming it (after the others finished).  With
+    ``cache_dir``, each run's table is kept there under its run key and the features' code
+    digest, and reused."""
+    run_dirs = [str(d) for d in run_dirs]
+    workers = max(1, min(workers or os.cpu_count() or 1, len(run_dirs) or 1))
+    frames, errors = [], []
+    cache = str(cache_dir) if cache_dir else None
+    with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool, \
+            tqdm(total=len(run_dirs), desc="features", unit="run") as bar:
+        for df, err in pool.map(_features_or_error, run_dirs, [cache] * len(run_dirs)):
+            if err:
+                errors.append(err)
+            else:
+                frames.append(df)
+            bar.update(1)
+    if errors:
+        raise ReadError("runs that could not be read: " + "; ".join(errors))
+    return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=IDENTITY)
+
+
+def write_features(df: pd.DataFrame, path: Path | str) -> Path:
+    """The table as gzip CSV, peaks to 4 significant digits (far below the seed scatter)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    out = df.copy()
+    out["peak_N"] = out["peak_N"].map(lambda v: float(f"{v:.4g}"))
+    # NaN-free identity columns would otherwise read back as floats or strings by luck
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    out.to_csv(tmp, index=False, compression={"method": "gzip", "mtime": 0})
+    os.replace(tmp, path)
+    return path
+
+
+def read_features(path: Path | str) -> pd.DataFrame:
+    path = Path(path)
+    if not path.exists():
+        raise ReadError(f"{path}: no features table (make diagnose-features writes it)")
+    try:
+        df = pd.read_csv(path)
+    except (OSError, ValueError) as exc:
+        raise ReadError(f"{path}: not a features table ({exc})") from None
+    missing = [c for c in IDENTITY + ("location", "frame", "peak_N") if c not in df.columns]
+    if missing:
+        raise ReadError(f"{path}: missing columns {missing}")
+    return df
+
+
+def describe_grid() -> dict:
+    return {"windows_s": list(SENSOR_WINDOWS_S), "scan_rates_hz": list(SCAN_RATES_HZ),
+            "response_times_s": list(RESPONSE_TIMES_S), "capacities_kpa": list(CAPACITIES_KPA),
+            "base": {"frame": "integrate", "rate_hz": BASE_RATE_HZ, "window_s": BASE_WINDOW_S,
+                     "response_time_s": BASE_RESPONSE_S, "wall_capacity_kpa": BASE_CAPACITY_KPA},
+            "landing_to_wall_capacity": BASE_TO_WALL_CAPACITY}
+
+
+def _isclose(a, b) -> bool:
+    return math.isclose(float(a), float(b), rel_tol=1e-9, abs_tol=1e-12)

@@ -1,0 +1,171 @@
+"""Model criticism from the features table: every cause alone, then the forward selection.
+
+``criticize(features, out_dir)`` reads the measured cells (Tables 2-3 unless given), the
+features of the baseline runs (the campaign's: calibrated contact, perforated bed), fits each
+joint cause alone (estimate, interval, whether its search closed, held-out log-RMSE) and runs
+the forward selection (``joint.forward_selection``).  It writes ``report.json`` (``selected``:
+the kept causes in order, each ``{cause, estimate, ci}``; ``selection_path``; ``single``) and
+``report.md`` with figures.  Seconds, no LIGGGHTS.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ..scoring import FORCE_FLOOR_N, log_force
+from . import features as F
+from . import joint
+from .stats import pooled_variance
+
+FOLD_BY = "cluster"
+
+
+def measured_cells(measured_path=None) -> tuple[pd.DataFrame, float, int]:
+    """Cells (mean log force, test count, fold) and the pooled single-test log variance."""
+    from postproc.measured import read_impact_forces
+
+    df = read_impact_forces(measured_path)
+    key = ["cluster", "angle_deg", "offset_m", "location"]
+    m = df.assign(logF=log_force(df["force_N"]))
+    g = m.groupby(key, sort=True)
+    t = pd.DataFrame({"y": g["logF"].mean(), "n_tests": g["logF"].size(),
+                      "measured_mean_N": g["force_N"].mean(),
+                      "measured_sd_N": g["force_N"].std(ddof=1)}).reset_index()
+    t["angle_deg"] = t["angle_deg"].astype(float)
+    t["offset_m"] = t["offset_m"].astype(float)
+    t["fold"] = t[FOLD_BY]
+    s2, dof = pooled_variance([grp.to_numpy() for _, grp in m.groupby(key)["logF"]])
+    return t, s2, dof
+
+
+def criticize(features: pd.DataFrame, out_dir: Path | str | None = None, *,
+              measured_path=None, n_boot: int = 200, figures: bool = True) -> dict:
+    t0 = time.monotonic()
+    cells, s2_lab, lab_dof = measured_cells(measured_path)
+    data = joint.build(cells, features, s2_lab=s2_lab)
+    single = []
+    for name in joint.available_causes(data):
+        m = joint.Model((name,))
+        pts = m.points(data)
+        pred = m.predict(data, pts)
+        f = joint.fit(data, m, pts=pts, pred=pred)
+        res, fits = joint.held_out(data, m, pts=pts, pred=pred)
+        single.append({"cause": name, "estimate": f.estimate[name], "ci": f.ci.get(name),
+                       "search": f.closed[name], "chi2": f.chi2_min,
+                       "heldout_log_rmse": joint.rms(res), "fold_fits": fits})
+    base = joint.Model(())
+    mu0, n0 = base.predict(data, [{}])
+    res0 = data.y - mu0[0]
+    chi2_0 = float(np.nansum(joint.chi2_matrix(data, mu0, n0)))
+    sel = joint.forward_selection(data, n_boot=n_boot)
+    final_res = sel["final_residuals"]
+    final_m = joint.Model(tuple(sel["final_model"]))
+    pts = final_m.points(data)
+    pred = final_m.predict(data, pts)
+    k = joint._nearest(pts, joint.point_of(sel["final_fit"]))
+    cells = cells.assign(sim_baseline_N=np.exp(mu0[0]), baseline_log_residual=res0,
+                         sim_selected_N=np.exp(pred[0][k]),
+                         selected_heldout_log_residual=final_res,
+                         sd_log=np.sqrt(data.var(np.maximum(n0[0], 1.0))))
+    report = {
+        "measured": "Tables 2-3 (inputs/measured)" if measured_path is None else str(measured_path),
+        "n_cells": int(data.y.size), "force_floor_N": FORCE_FLOOR_N,
+        "held_out": f"folds by {FOLD_BY} (fit on one cluster's cells, judged on the other's)",
+        "noise_model": {"s_lab_log": math.sqrt(s2_lab), "s_lab_dof": lab_dof,
+                        "s_seed_log": math.sqrt(data.s2_seed)},
+        "baseline": {"model": "spheres, calibrated contact, pad integrating 10 ms at 100 Hz, "
+                              "no lag, rated capacity", "chi2": chi2_0,
+                     "log_rmse": joint.rms(res0)},
+        "single": single,
+        "selection_path": sel["path"],
+        "steps": [{k: v for k, v in s.items()} for s in sel["steps"]],
+        "selected": sel["selected"],
+        "sensor_grid": F.describe_grid(),
+        "n_runs": int(features["run_key"].nunique()),
+        "n_boot": n_boot,
+        "wallclock_s": round(time.monotonic() - t0, 1),
+    }
+    if out_dir is not None:
+        write(report, cells, Path(out_dir), figures=figures)
+    return report
+
+
+def _clean(obj):
+    if isinstance(obj, dict):
+        return {str(k): _clean(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_clean(v) for v in obj]
+    if isinstance(obj, (float, np.floating)):
+        return None if not math.isfinite(float(obj)) else float(f"{float(obj):.6g}")
+    if isinstance(obj, np.integer):
+        return int(obj)
+    if isinstance(obj, np.ndarray):
+        return _clean(obj.tolist())
+    return obj
+
+
+def write(report: dict, cells: pd.DataFrame, out: Path, *, figures: bool = True) -> None:
+    from ..atomic import write_text
+
+    out.mkdir(parents=True, exist_ok=True)
+    write_text(out / "report.json", json.dumps(_clean(report), indent=1) + "\n")
+    write_text(out / "cells.csv", cells.to_csv(index=False, float_format="%.5g"))
+    write_text(out / "report.md", markdown(report))
+    if figures:
+        from postproc.criticism_figures import plot_measured_vs_selected, plot_selection_path
+
+        plot_selection_path(report, out / "selection_path.png")
+        plot_measured_vs_selected(cells, report, out / "measured_vs_simulated.png")
+
+
+def _fmt(v) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, str):
+        return v
+    return f"{v:.4g}"
+
+
+def markdown(r: dict) -> str:
+    lines = [f"# Model criticism, round 2 ({r['n_cells']} measured cells)", "",
+             f"Measured: {r['measured']}. Baseline: {r['baseline']['model']}; "
+             f"chi² {r['baseline']['chi2']:.1f}, log-RMSE {r['baseline']['log_rmse']:.3f}. "
+             f"Held out: {r['held_out']}. Noise: single test SD {r['noise_model']['s_lab_log']:.3f}, "
+             f"single run SD {r['noise_model']['s_seed_log']:.3f} (log force). "
+             f"{r['n_runs']} runs; force floor {r['force_floor_N']} N.", "",
+             "## Each cause alone", "",
+             "| cause | estimate | 95 % interval | search | chi² | held-out log-RMSE |",
+             "|---|---|---|---|---|---|"]
+    for s in sorted(r["single"], key=lambda s: s["heldout_log_rmse"]):
+        ci = s["ci"]
+        lines.append(f"| {s['cause']} | {_fmt(s['estimate'])} | "
+                     f"{'-' if not ci else f'[{_fmt(ci[0])}, {_fmt(ci[1])}]'} | {s['search']} | "
+                     f"{s['chi2']:.1f} | {s['heldout_log_rmse']:.3f} |")
+    lines += ["", "## Forward selection", "",
+              "| step | model | held-out log-RMSE [95 % CI] | gain [95 % CI] | kept | ties |",
+              "|---|---|---|---|---|---|",
+              f"| 0 | baseline | {r['selection_path'][0]['heldout_log_rmse']:.3f} "
+              f"[{r['selection_path'][0]['heldout_ci'][0]:.3f}, "
+              f"{r['selection_path'][0]['heldout_ci'][1]:.3f}] | - | - | - |"]
+    for s in r["steps"]:
+        lines.append(f"| {s['step']} | + {s['added']} | {s['heldout_log_rmse']:.3f} "
+                     f"[{s['heldout_ci'][0]:.3f}, {s['heldout_ci'][1]:.3f}] | "
+                     f"{s['gain']:.3f} [{s['gain_ci'][0]:.3f}, {s['gain_ci'][1]:.3f}] | "
+                     f"{'yes' if s['kept'] else 'no'} | {', '.join(s['ties']) or '-'} |")
+    lines += ["", "## Selected", ""]
+    if not r["selected"]:
+        lines.append("Nothing: no cause's gain has an interval above 0.")
+    for s in r["selected"]:
+        ci = s["ci"]
+        lines.append(f"- **{s['cause']}** = {_fmt(s['estimate'])}"
+                     + (f" (95 % [{_fmt(ci[0])}, {_fmt(ci[1])}])" if ci else "")
+                     + f"; search {s['search']}")
+    lines += ["", "![selection path](selection_path.png)", "",
+              "![measured vs simulated](measured_vs_simulated.png)", ""]
+    return "\n".join(lines) + "\n"
