@@ -13,6 +13,10 @@
                      [--truth FILE.json]               measured-like data with effects planted
     flume diagnose --measured FILE.csv --scenario small|paper --out DIR [--causes a,b]
                                                        what is wrong, its cause, the gain
+    flume criticize [--features FILE] [--out DIR] [--rerun [--variant CAUSE=V1,V2 ...]]
+                                                       round 2: pad-model and run causes,
+                                                       joint fits, forward selection (from the
+                                                       committed features: seconds)
 """
 
 from __future__ import annotations
@@ -38,6 +42,9 @@ def _scenario_args(p: argparse.ArgumentParser) -> None:
     g.add_argument("--max-time", type=float, default=4.0,
                    help="end time after the door opens, s, unless at rest before (default 4)")
     g.add_argument("--store", default="runs", help="directory of run directories (default runs)")
+    g.add_argument("--model", default="baseline",
+                   help="baseline (calibrated contact, assumed pads) or an adopted model: a name "
+                        "in inputs/models (e.g. extended-v1) or a .toml file")
 
 
 def _scenario(a):
@@ -76,16 +83,21 @@ def cmd_stones(a) -> int:
 
 def cmd_run(a) -> int:
     from .experiments.flume import run_flume
+    from .models import load_model
     from .runstore import RunStore
 
-    scenario = _scenario(a)
+    model = load_model(a.model)
+    scenario = model.apply(_scenario(a))
     record = run_flume(scenario, store=RunStore(a.store))
-    print(f"run directory: {record.path}")
-    return _report(record.path, Path(a.out) if a.out else record.path / "report")
+    print(f"run directory: {record.path} (model: {model.label()})")
+    return _report(record.path, Path(a.out) if a.out else record.path / "report", model)
 
 
 def cmd_plot(a) -> int:
-    return _report(Path(a.run_dir), Path(a.out) if a.out else Path(a.run_dir) / "report")
+    from .models import load_model
+
+    return _report(Path(a.run_dir), Path(a.out) if a.out else Path(a.run_dir) / "report",
+                   load_model(a.model))
 
 
 def cmd_demo(a) -> int:
@@ -95,21 +107,39 @@ def cmd_demo(a) -> int:
     return cmd_run(a)
 
 
+def _heldout_metrics(model) -> dict:
+    """An adopted model's held-out figures, from the criticism that chose it (parameters
+    fitted on one cluster, judged on the other): copied from its report, per shape."""
+    report = model.provenance.get("report")
+    if not report or not Path(report).exists():
+        return {}
+    from .diagnosis.round2 import heldout_by_shape
+
+    return {"heldout": heldout_by_shape(json.loads(Path(report).read_text()))}
+
+
 def cmd_campaign(a) -> int:
     from .campaign import (CampaignFailed, DaskExecutor, LocalPool, paper_grid, run_campaign,
                            small_grid)
 
     if a.scheduler and a.workers is not None:
         raise FlumeInputError("--workers", a.workers, "not with --scheduler (the cluster has its own)")
+    from .models import load_model
+
+    model = load_model(a.model)
     scenarios = small_grid(seeds=a.seeds or 2) if a.small else paper_grid(seeds=a.seeds or 3)
+    scenarios = [model.apply(s) for s in scenarios]
     executor = DaskExecutor(a.scheduler) if a.scheduler else LocalPool(a.workers)
     name = "small" if a.small else "paper"
     print(f"campaign ({name} grid): {len(scenarios)} runs on {executor!r}; contact: "
           f"{sorted({s.contact.source for s in scenarios})}; store {a.store}, results {a.out}")
     failed = None
     try:
+        extra = {"model": model.label(), "model_source": model.source,
+                 "pad_model": model.pad.describe(), "model_contact": model.contact}
+        extra.update(_heldout_metrics(model))
         result = run_campaign(scenarios, out=a.out, store=a.store, executor=executor,
-                              grid_name=name)
+                              grid_name=name, pad=model.pad, extra_metrics=extra)
         print(f"{result.n_computed} run(s) computed, {result.n_reused} reused, "
               f"{result.wallclock_s:.0f} s; tables: "
               f"{', '.join(str(p) for p in result.paths.values())}")
@@ -159,10 +189,11 @@ def cmd_calibrate(a) -> int:
     return 0
 
 
-def _report(run_dir: Path, out: Path) -> int:
+def _report(run_dir: Path, out: Path, model=None) -> int:
     from postproc.report import flume_report
 
-    summary = flume_report(run_dir, out)
+    summary = flume_report(run_dir, out, pad=None if model is None else model.pad,
+                           model_label="baseline" if model is None else model.label())
     meas = ""
     if summary["measured_mean_N"] is not None:
         meas = (f"   measured {summary['measured_mean_N']:.1f} ± {summary['measured_sd_N']:.1f} N "
@@ -196,12 +227,15 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("plot", help="summary and figures of a finished run")
     p.add_argument("run_dir")
+    p.add_argument("--model", default="baseline", help="the pads that read the run (a model)")
     p.add_argument("--out", default=None, help="report directory (default RUN_DIR/report)")
     p.set_defaults(func=cmd_plot)
 
     p = sub.add_parser("demo", help="the default case end to end")
     p.add_argument("--out", default="results/demo")
     p.add_argument("--store", default="runs")
+    p.add_argument("--model", default="baseline",
+                   help="baseline or an adopted model (inputs/models/NAME.toml or a file)")
     p.set_defaults(func=cmd_demo)
 
     p = sub.add_parser("campaign", help="the paper's grid of runs (resumable), tables and figures")
@@ -216,6 +250,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="results/campaign", help="results directory")
     p.add_argument("--store", default="runs", help="run store (shared with the Dask workers)")
     p.add_argument("--no-figures", action="store_true", help="tables only")
+    p.add_argument("--model", default="baseline",
+                   help="baseline or an adopted model (inputs/models/NAME.toml or a file)")
     p.set_defaults(func=cmd_campaign)
 
     p = sub.add_parser("calibrate", help="drop or heap test calibration (Tables 4, 5) -> "
@@ -253,7 +289,88 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=None)
     p.add_argument("--store", default="runs")
     p.set_defaults(func=cmd_diagnose)
+
+    p = sub.add_parser("criticize", help="model criticism round 2: every cause alone, then a "
+                       "forward selection of up to three, held out by cluster")
+    p.add_argument("--features", default="results/diagnosis/features.csv.gz",
+                   help="the features table to read, or (with --rerun) to write")
+    p.add_argument("--out", default="results/diagnosis", help="report directory")
+    p.add_argument("--measured", default=None, help="measured CSV (default Tables 2-3)")
+    p.add_argument("--rerun", action="store_true",
+                   help="recompute the features from the run store's finished flume runs, "
+                        "running the campaign grid and the --variant runs that are missing")
+    p.add_argument("--variant", action="append", default=None,
+                   help="with --rerun: CAUSE=V1,V2,... run the grid's 24 configurations at "
+                        "these values (spheres, seed 1), e.g. runout_friction=0.7,1.0")
+    p.add_argument("--from-store", action="store_true",
+                   help="with --rerun: only the runs already in the store (run nothing)")
+    p.add_argument("--store", default="runs")
+    p.add_argument("--workers", type=int, default=None)
+    p.add_argument("--bootstrap", type=int, default=2000, help="bootstrap resamples (default 2000)")
+    p.set_defaults(func=cmd_criticize)
+
+    p = sub.add_parser("adopt", help="write a criticism's selected causes as a named model "
+                       "(inputs/models/NAME.toml) with their provenance")
+    p.add_argument("--report", default="results/diagnosis/report.json")
+    p.add_argument("--name", default="extended-v1")
+    p.add_argument("--version", type=int, default=1)
+    p.add_argument("--out", default=None, help="file (default inputs/models/NAME.toml)")
+    p.set_defaults(func=cmd_adopt)
     return parser
+
+
+def cmd_adopt(a) -> int:
+    from .models import MODEL_DIR, load_model, model_toml
+
+    path = Path(a.report)
+    if not path.exists():
+        raise ReadError(f"{path}: no criticism report (flume criticize writes it)")
+    try:
+        report = json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise ReadError(f"{path}: not JSON ({exc})") from None
+    if not report.get("selected"):
+        raise FlumeInputError("report", str(path), "a report that selected at least one cause")
+    out = Path(a.out) if a.out else MODEL_DIR / f"{a.name}.toml"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(model_toml(a.name, a.version, report, str(path)))
+    model = load_model(out)                       # what was written reads back valid
+    print(f"model {model.label()} -> {out}: contact {model.contact or '-'}; pads: "
+          f"{model.pad.describe()}" + (f"; shape {model.shape}" if model.shape else ""))
+    return 0
+
+
+def cmd_criticize(a) -> int:
+    from .diagnosis import features as F
+    from .diagnosis.round2 import criticize
+
+    if a.rerun:
+        from .diagnosis.variants import (ensure_runs, finished_flume_runs, parse_variants,
+                                         variant_scenarios)
+
+        variants = parse_variants(a.variant)
+        if not a.from_store:
+            from .campaign.grid import paper_grid
+
+            scenarios = paper_grid() + variant_scenarios(variants)
+            failed = [(s.label, r) for s, r in ensure_runs(scenarios, store_root=a.store,
+                                                           workers=a.workers)
+                      if isinstance(r, Exception)]
+            for label, err in failed:
+                print(f"flume: run failed, left out: {label}: {err}", file=sys.stderr)
+        runs = finished_flume_runs(a.store)
+        if not runs:
+            raise ReadError(f"{a.store}: no finished flume runs to read")
+        df = F.collect_features(runs, workers=a.workers, cache_dir=Path(a.store) / ".features")
+        F.write_features(df, a.features)
+        print(f"features of {df['run_key'].nunique()} runs -> {a.features}")
+    df = F.read_features(a.features)
+    rep = criticize(df, a.out, measured_path=a.measured, n_boot=a.bootstrap)
+    path = " -> ".join(["baseline"] + [s["cause"] for s in rep["selected"]])
+    last = rep["selection_path"][-1]
+    print(f"selected: {path}; held-out log-RMSE {rep['selection_path'][0]['heldout_log_rmse']:.3f}"
+          f" -> {last['heldout_log_rmse']:.3f}; report: {Path(a.out) / 'report.md'}")
+    return 0
 
 
 def cmd_synthesize(a) -> int:

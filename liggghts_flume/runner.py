@@ -49,8 +49,13 @@ class Profile:
 @lru_cache(maxsize=8)
 def liggghts_version(binary: str = "liggghts") -> str:
     """The version string LIGGGHTS prints at start-up, e.g. 'LIGGGHTS-PUBLIC 3.8.0'."""
+    import tempfile
+
     exe = Profile(binary).resolve()
-    out = subprocess.run([exe], input="", capture_output=True, text=True, timeout=60).stdout
+    # -log none in a scratch directory: the probe writes nothing where it is called from
+    with tempfile.TemporaryDirectory(prefix="liggghts-version-") as tmp:
+        out = subprocess.run([exe, "-log", "none"], input="", capture_output=True, text=True,
+                             timeout=60, cwd=tmp).stdout
     m = _VERSION_RE.search(out)
     if not m:
         raise SolverFailed(f"could not read the LIGGGHTS version from {exe!r}: {out[:200]!r}")

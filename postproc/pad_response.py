@@ -145,7 +145,12 @@ class PadSignal:
         lags and capacities share it)."""
         key = (model.frame, model.window_s if model.frame == "integrate" else 0.0)
         if key not in self._split:
-            self._split[key] = self._shares(model, np.arange(self.t.size)).astype(np.float32)
+            share = self._shares(model, np.arange(self.t.size)).astype(np.float32)
+            # the largest load per cell area of each row: a frame saturates a cell only if
+            # its total times this exceeds the capacity (Pa)
+            peak_density = (share / self.cell_area[self.active][None, :]).max(axis=1) \
+                if share.size else np.zeros(self.t.size)
+            self._split[key] = (share, peak_density)
         return self._split[key]
 
     def frame_values(self, model: PadModel) -> np.ndarray:
@@ -154,11 +159,12 @@ class PadSignal:
         if self.active.size == 0:
             return v
         cap = model.capacity_pa * self.cell_area[self.active]
-        # a frame can saturate only if its total exceeds its smallest cell capacity
-        maybe = np.flatnonzero(v > cap.min())
+        split, density = self._split_of(model)
+        # only frames whose most loaded cell would exceed its capacity change
+        maybe = np.flatnonzero(v * density > model.capacity_pa)
         if maybe.size == 0:
             return v
-        share = self._split_of(model)[maybe]
+        share = split[maybe]
         has = share.sum(axis=1) > 0
         capped = np.minimum(v[maybe, None] * share, cap[None, :]).sum(axis=1)
         out = v.copy()

@@ -11,16 +11,21 @@ from .run import FlumeRunResult
 from .summary import flume_summary, write_summary
 
 
-def flume_report(run_dir: Path | str, out: Path | str, *, render: bool = True) -> dict:
+def flume_report(run_dir: Path | str, out: Path | str, *, render: bool = True,
+                 pad=None, model_label: str = "baseline") -> dict:
+    """``pad``: models.PadSettings that read the run (default the baseline pads)."""
     result = FlumeRunResult(run_dir)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    summary = flume_summary(result)
+    wall_sensor = None if pad is None else pad.sensor("wall")
+    summary = (flume_summary(result) if pad is None else
+               flume_summary(result, wall_sensor=wall_sensor, base_sensor=pad.sensor("base")))
+    summary["model"] = model_label
     p = summary
     title = (f"{p['cluster']} {p['shape']}, {p['angle_deg']:g}°, wall at x = {p['offset_m']:.2f} m "
              f"(seed {p['seed']})")
     measured = None if p["measured_mean_N"] is None else (p["measured_mean_N"], p["measured_sd_N"])
-    sensed = result.sense("wall_pad")
+    sensed = result.sense("wall_pad", wall_sensor)
     t = result.forces["t_s"].to_numpy()
     figures = {}
     figures["wall_force"] = plot_force_history(

@@ -52,6 +52,7 @@ class FlumeRunResult:
         self.parts = json.loads((self.path / "parts.json").read_text())
         self.dt_s = float(self.manifest["timestep_s"])
         self._default_sensed: dict = {}
+        self._signals: dict = {}
 
     # --- inputs -------------------------------------------------------------------------
     @property
@@ -144,6 +145,21 @@ class FlumeRunResult:
         if sensor is None:
             self._default_sensed[pad] = sensed
         return sensed
+
+    def pad_signal(self, pad: str):
+        """The pad's force bins and cell snapshots for :mod:`postproc.pad_response`."""
+        from .pad_response import PadSignal
+
+        if pad not in self._signals:
+            self._signals[pad] = PadSignal.from_run(self, pad)
+        return self._signals[pad]
+
+    def expected_peak(self, pad: str, sensor: TactileSensor | None = None) -> float:
+        """The pad's sensed peak averaged over the frame phase (N): what one test reads, in
+        expectation; the quantity compared with Tables 2-3."""
+        info = self.pads[pad]
+        tactile = sensor or TactileSensor(capacity_pa=info.capacity_pa)
+        return self.pad_signal(pad).expected_peak(tactile.pad_model())
 
     @cached_property
     def bodies(self) -> pd.DataFrame:

@@ -34,12 +34,26 @@ class TactileSensor:
     capacity_pa: float = WALL_CAPACITY_PA
     sampling_rate_hz: float = 100.0       # assumption, see module docstring
     window_s: float | None = None         # None: one frame period (1 / sampling_rate_hz)
+    frame: str = "integrate"              # or "scan": each frame the value at its time
+    response_time_s: float = 0.0          # first-order lag of the dielectric (0: none)
 
     def __post_init__(self):
+        from .pad_response import check_frame
+
         check_positive("capacity_pa", self.capacity_pa, "Pa")
         check_positive("sampling_rate_hz", self.sampling_rate_hz, "Hz")
         if self.window_s is not None:
             check_positive("window_s", self.window_s, "s")
+        check_frame(self.frame)
+        if not self.response_time_s >= 0:
+            raise FlumeInputError("response_time_s", self.response_time_s, ">= 0 s")
+
+    def pad_model(self):
+        """The same pad as a :class:`postproc.pad_response.PadModel` (expected peaks)."""
+        from .pad_response import PadModel
+
+        return PadModel(frame=self.frame, rate_hz=self.sampling_rate_hz, window_s=self.window,
+                        response_time_s=self.response_time_s, capacity_pa=self.capacity_pa)
 
     @property
     def window(self) -> float:
@@ -79,9 +93,18 @@ class TactileSensor:
         at ``snapshot_t``; without it, saturation cannot be applied and is skipped
         (``saturation_applied`` False).
         """
+        from .pad_response import first_order_response
+
         t_bin_end = np.asarray(t_bin_end, float)
         frame_t = self.frame_times(t_bin_end[-1])
-        total = self.window_means(t_bin_end, normal_force_bin, frame_t)
+        f = np.asarray(normal_force_bin, float)
+        if self.response_time_s > 0 and f.size > 1:
+            f = first_order_response(f, float(np.median(np.diff(t_bin_end))), self.response_time_s)
+        if self.frame == "scan":
+            k = np.clip(np.searchsorted(t_bin_end, frame_t, side="left"), 0, f.size - 1)
+            total = f[k]
+        else:
+            total = self.window_means(t_bin_end, f, frame_t)
         sensed = total.copy()
         saturated = np.zeros(frame_t.size, dtype=int)
         applied = snapshot_cells is not None and cell_area_m2 is not None
@@ -90,7 +113,13 @@ class TactileSensor:
             snapshot_t = np.asarray(snapshot_t, float)
             load = np.clip(np.asarray(snapshot_cells, float), 0.0, None)
             for k, tk in enumerate(frame_t):
-                inside = (snapshot_t > tk - self.window) & (snapshot_t <= tk)
+                if self.frame == "scan":    # the latest snapshot
+                    inside = np.zeros(snapshot_t.size, bool)
+                    j = np.searchsorted(snapshot_t, tk, side="right") - 1
+                    if j >= 0:
+                        inside[j] = True
+                else:
+                    inside = (snapshot_t > tk - self.window) & (snapshot_t <= tk)
                 share = load[inside].sum(axis=0)
                 if share.sum() <= 0 or total[k] <= 0:
                     continue

@@ -50,7 +50,9 @@ def flume_summary(result: FlumeRunResult, wall_sensor: TactileSensor | None = No
     out = {
         "cluster": p["cluster"], "angle_deg": angle, "offset_m": offset, "shape": p["shape"],
         "seed": p["seed"], "bed": p["flume"]["bed"],
-        "impact_force_N": round(wall.peak_N, 3),
+        # the expected peak over the frame phase (postproc.pad_response), as the diagnosis
+        "impact_force_N": round(result.expected_peak("wall_pad", wall_sensor), 3),
+        "impact_force_phase0_N": round(wall.peak_N, 3),
         "raw_peak_force_N": round(float(raw.max()), 3),
         "impact_time_s": round(wall.peak_time_s, 4),
         "wall_impulse_Ns": round(impulse_Ns(t, raw), 4),
@@ -59,8 +61,9 @@ def flume_summary(result: FlumeRunResult, wall_sensor: TactileSensor | None = No
         "n_stones_inserted": m["n_stones_inserted"], "n_stones_lost": m["n_stones_lost"],
         "wallclock_s": m["wallclock_s"], "simulated_time_s": m["end_time_s"],
         "timestep_s": m["timestep_s"], "liggghts_version": m["liggghts_version"],
-        "sensor": {"sampling_rate_hz": wall.sensor.sampling_rate_hz,
-                   "window_s": wall.sensor.window, "wall_capacity_pa": wall.sensor.capacity_pa,
+        "sensor": {"frame": wall.sensor.frame, "sampling_rate_hz": wall.sensor.sampling_rate_hz,
+                   "window_s": wall.sensor.window, "response_time_s": wall.sensor.response_time_s,
+                   "wall_capacity_pa": wall.sensor.capacity_pa,
                    "saturation_applied": wall.saturation_applied,
                    "max_saturated_cells": int(wall.saturated_cells.max(initial=0))},
         "contact": m["contact_derived"],
@@ -70,7 +73,7 @@ def flume_summary(result: FlumeRunResult, wall_sensor: TactileSensor | None = No
         if pad.startswith("base_pad"):
             sensed = result.sense(pad, base_sensor)
             loc = "toe" if pad.endswith("toe") else "wall"
-            out[f"base_{loc}_force_N"] = round(sensed.peak_N, 3)
+            out[f"base_{loc}_force_N"] = round(result.expected_peak(pad, base_sensor), 3)
             out[f"base_{loc}_raw_peak_N"] = round(float(result.normal_force(pad).max()), 3)
     base = measured_cell(p["cluster"], angle, offset, "base")
     if base is not None:

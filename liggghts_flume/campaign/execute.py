@@ -114,12 +114,12 @@ def run_or_retry(scenario: Scenario, store: RunStore, profile=None) -> Path:
     return record.path
 
 
-def run_task(scenario: Scenario, store_root: str, profile=None) -> dict:
+def run_task(scenario: Scenario, store_root: str, profile=None, pad=None) -> dict:
     """Run (or reuse, or retry finer: :func:`run_or_retry`) one flume run; return its
     runs.csv row.  The one task of every executor."""
     from .results import run_row
 
-    return run_row(run_or_retry(scenario, RunStore(store_root), profile))
+    return run_row(run_or_retry(scenario, RunStore(store_root), profile), pad)
 
 
 Outcome = tuple[int, dict | None, BaseException | None]
@@ -230,7 +230,8 @@ def _display_path(path: str) -> str:
 
 def run_campaign(scenarios: Sequence[Scenario], *, out: Path | str = "results/campaign",
                  store: RunStore | Path | str = "runs", executor=None, profile=None,
-                 progress: bool = True, grid_name: str = "") -> CampaignResult:
+                 progress: bool = True, grid_name: str = "", pad=None,
+                 extra_metrics: dict | None = None) -> CampaignResult:
     """Run every Scenario (reusing finished runs); write runs.csv, summary.csv, metrics.json.
 
     Raises :class:`CampaignFailed` after writing the results of the runs that succeeded if
@@ -257,7 +258,7 @@ def run_campaign(scenarios: Sequence[Scenario], *, out: Path | str = "results/ca
         bar = tqdm(total=len(scenarios), unit="run", desc=f"campaign ({already} finished before)",
                    bar_format="{desc}: {n}/{total} runs |{bar}| [{elapsed}{postfix}]")
     rows, failures, n_computed = [], [], 0
-    calls = [(s, store_root, profile) for s in scenarios]
+    calls = [(s, store_root, profile, pad) for s in scenarios]
     try:
         for i, row, err in executor.map_unordered(run_task, calls):
             if err is not None:
@@ -281,7 +282,8 @@ def run_campaign(scenarios: Sequence[Scenario], *, out: Path | str = "results/ca
             bar.close()
     runs = runs_table(rows)
     failed = [failure_record(k, e) for k, e in failures]
-    paths = write_results(runs, out, grid_name=grid_name, failed=failed) if rows else {}
+    paths = (write_results(runs, out, grid_name=grid_name, failed=failed, extra=extra_metrics)
+             if rows else {})
     result = CampaignResult(runs, paths, n_reused=len(rows) - n_computed, n_computed=n_computed,
                             wallclock_s=time.monotonic() - start, failures=failures)
     if failures:

@@ -25,7 +25,7 @@ from postproc.travel_modes import MODES, run_travel_modes
 from .grid import KEYS
 
 ARRIVAL_THRESHOLD_N = 1.0    # first arrival: raw wall-pad force (20 kHz box-car) above this
-from ..scoring import FORCE_FLOOR_N  # one home for the floor (1 N)
+from ..scoring import FORCE_FLOOR_N, log_force  # one home for the floor and the log
 MEASURED_TESTS = 3           # the lab's repetitions per cell (Tables 2 and 3)
 CELL = ["cluster", "angle_deg", "offset_m", "location", "shape"]
 
@@ -89,10 +89,12 @@ def first_arrival_s(t_s: np.ndarray, force_N: np.ndarray,
     return float(np.asarray(t_s)[np.argmax(above)]) if above.any() else float("nan")
 
 
-def run_row(run_dir: Path | str) -> dict:
-    """The runs.csv row of one finished flume run."""
+def run_row(run_dir: Path | str, pad=None) -> dict:
+    """The runs.csv row of one finished flume run, read by ``pad`` (models.PadSettings;
+    default the baseline pads)."""
     result = FlumeRunResult(run_dir)
-    s = flume_summary(result)
+    s = (flume_summary(result) if pad is None else
+         flume_summary(result, wall_sensor=pad.sensor("wall"), base_sensor=pad.sensor("base")))
     m = result.manifest
     t = result.forces["t_s"].to_numpy()
     row = {"cluster": s["cluster"], "angle_deg": float(s["angle_deg"]),
@@ -123,9 +125,14 @@ def runs_table(rows: list[dict]) -> pd.DataFrame:
 def measured_table() -> pd.DataFrame:
     """Tables 2 and 3 per cell: cluster, angle_deg, offset_m, location, measured_mean_N,
     measured_sd_N (sample SD of the three tests)."""
-    m = summarize_impact_forces(read_impact_forces())
+    raw = read_impact_forces()
+    m = summarize_impact_forces(raw)
+    key = ["cluster", "angle_deg", "offset_m", "location"]
+    logs = raw.assign(measured_mean_log=log_force(raw["force_N"])).groupby(key)[
+        "measured_mean_log"].mean().reset_index()
+    m = m.merge(logs, on=key, how="left")
     return m.rename(columns={"mean_N": "measured_mean_N", "sd_N": "measured_sd_N"})[
-        ["cluster", "angle_deg", "offset_m", "location", "measured_mean_N", "measured_sd_N"]]
+        key + ["measured_mean_N", "measured_sd_N", "measured_mean_log"]]
 
 
 def summarize(runs: pd.DataFrame) -> pd.DataFrame:
@@ -134,7 +141,8 @@ def summarize(runs: pd.DataFrame) -> pd.DataFrame:
     wall: the sensed wall-pad peak; base: the sensed peak of the landing pad just before the
     wall (Table 3 measured "near the wall"; no such pad when the wall is at the toe).
     ``z = (sim_mean - measured_mean) / sqrt(measured_sd^2/3 + sim_sd^2/n)`` (NaN for n < 2);
-    ``log_ratio = ln(max(sim_mean, 0.1 N) / measured_mean)``.
+    ``log_ratio`` = mean over seeds of ln(max(F_sim, 1 N)) - mean over tests of
+    ln(max(F_lab, 1 N)): the diagnosis's residual with the opposite sign (scoring.py).
     """
     parts = []
     for location, column in (("wall", "wall_force_N"), ("base", "base_wall_force_N")):
@@ -142,8 +150,10 @@ def summarize(runs: pd.DataFrame) -> pd.DataFrame:
         if d.empty:
             continue
         g = d.groupby(["cluster", "angle_deg", "offset_m", "shape"])[column]
+        logs = d.assign(_log=log_force(d[column])).groupby(
+            ["cluster", "angle_deg", "offset_m", "shape"])["_log"].mean()
         part = pd.DataFrame({"sim_mean_N": g.mean(), "sim_sd_N": g.std(ddof=1),
-                             "n_seeds": g.size()}).reset_index()
+                             "n_seeds": g.size(), "_sim_log": logs}).reset_index()
         part["location"] = location
         parts.append(part)
     if not parts:
@@ -153,7 +163,7 @@ def summarize(runs: pd.DataFrame) -> pd.DataFrame:
                   how="left")
     var = df["measured_sd_N"] ** 2 / MEASURED_TESTS + df["sim_sd_N"] ** 2 / df["n_seeds"]
     df["z"] = (df["sim_mean_N"] - df["measured_mean_N"]) / np.sqrt(var)
-    df["log_ratio"] = np.log(np.maximum(df["sim_mean_N"], FORCE_FLOOR_N) / df["measured_mean_N"])
+    df["log_ratio"] = df["_sim_log"] - df["measured_mean_log"]
     order = {"wall": 0, "base": 1}
     df = df.sort_values(["cluster", "angle_deg", "offset_m", "location", "shape"],
                         key=lambda c: c.map(order) if c.name == "location" else c)
@@ -214,7 +224,7 @@ def campaign_metrics(summary: pd.DataFrame, runs: pd.DataFrame | None = None) ->
         mm, msd = float(m["measured_mean_N"].iloc[0]), float(m["measured_sd_N"].iloc[0])
         cell = {"angle_deg": angle, "offset_m": offset, "measured_mean_N": mm,
                 "measured_sd_N": msd, "paper_pfc3d_clumps_N": paper,
-                "paper_log_ratio": math.log(paper / mm),
+                "paper_log_ratio": float(log_force(paper) - m["measured_mean_log"].iloc[0]),
                 "paper_z": (paper - mm) / (msd / math.sqrt(MEASURED_TESTS))}
         for shape in ("clumps", "spheres"):
             s = summary[(summary["cluster"] == "C1") & np.isclose(summary["angle_deg"], angle)
@@ -272,7 +282,8 @@ def headline_table(summary: pd.DataFrame) -> str:
 
 
 def write_results(runs: pd.DataFrame, out: Path, *, grid_name: str = "",
-                  failed: list[dict] | None = None) -> dict[str, Path]:
+                  failed: list[dict] | None = None, extra: dict | None = None
+                  ) -> dict[str, Path]:
     """runs.csv, summary.csv, metrics.json and headline.md in ``out`` (each written
     atomically).  ``failed``: the runs of the grid that did not finish, listed in metrics.json
     (their cells' statistics use the seeds that did)."""
@@ -281,6 +292,8 @@ def write_results(runs: pd.DataFrame, out: Path, *, grid_name: str = "",
     metrics = campaign_metrics(summary, runs)
     if grid_name:
         metrics = {"grid": grid_name, **metrics}
+    if extra:
+        metrics.update(_clean(extra))
     if failed is not None:
         metrics["n_runs_failed"] = len(failed)
         metrics["failed_runs"] = _clean(failed)

@@ -15,8 +15,11 @@ is open.
 
 Forward selection (issue 15): from the baseline, add the cause whose joint refit lowers the
 held-out log-RMSE most (parameters fitted on one cluster, judged on the other, and back), keep
-it if the bootstrap interval of the gain (cells resampled within folds, every fit repeated)
-excludes 0, and stop at three causes or at the first gain whose interval includes 0.  A
+it if the bootstrap interval of the gain excludes 0, and stop at three causes or at the first
+gain whose interval includes 0.  The bootstrap is paired: the cells are resampled within folds
+and both models' held-out residuals are scored on the same resample (the held-out fits are not
+repeated per resample: a refit on a resample of 21 cells with up to three parameters swung
+the gain's interval below 0 for planted effects the full fit recovers).  A
 candidate whose held-out score is within the bootstrap spread of the winner's is reported as
 a tie.
 """
@@ -36,7 +39,7 @@ from ..scoring import log_force
 from . import features as F
 
 CHI2_95 = 3.841          # chi^2(1) 95 % quantile: where a profile likelihood "closes"
-REFINE = 4               # sub-steps between grid nodes in a fit's scan
+GRID_POINTS = 60000      # a joint scan's size: each axis refined between its nodes to fit it
 
 
 @dataclass(frozen=True)
@@ -226,6 +229,7 @@ class Model:
     Run causes combine additively in log force (exact for one; a surrogate for two)."""
 
     causes: tuple[str, ...]
+    shape: str = "spheres"           # the stones' shape when "shape" is not one of the causes
 
     def __post_init__(self):
         axes = [c if is_run_cause(c) else EXCLUSIVE.get(JOINT_CAUSES[c].axis,
@@ -236,7 +240,7 @@ class Model:
                                   "causes on different axes (one frame formation at a time)")
 
     def shapes(self) -> list[str]:
-        return list(JOINT_CAUSES["shape"].nodes) if "shape" in self.causes else ["spheres"]
+        return list(JOINT_CAUSES["shape"].nodes) if "shape" in self.causes else [self.shape]
 
     def run_nodes(self, data: CellData, cause: str) -> list[float]:
         """A run cause's values with runs for every shape of the model (baseline included)."""
@@ -255,6 +259,10 @@ class Model:
     def points(self, data: CellData) -> list[dict]:
         """Every joint value the fit scans (each axis refined REFINE x between its nodes)."""
         axes = []
+        n_cont = sum(1 for c in self.causes
+                     if is_run_cause(c) or not JOINT_CAUSES[c].categorical)
+        # sub-steps between nodes: fine for one or two parameters, coarser for three
+        refine = max(4, min(24, int((GRID_POINTS ** (1.0 / max(n_cont, 1))) / 10)))
         for c in self.causes:
             if is_run_cause(c):
                 xs = self.run_nodes(data, c)
@@ -264,7 +272,7 @@ class Model:
             else:
                 xs = [_x(v) for v in JOINT_CAUSES[c].nodes]
             fine = np.unique(np.concatenate(
-                [np.linspace(a, b, REFINE + 1) for a, b in zip(xs[:-1], xs[1:])]))
+                [np.linspace(a, b, refine + 1) for a, b in zip(xs[:-1], xs[1:])]))
             axes.append([(c, float(v)) for v in fine])
         return [dict(p) for p in itertools.product(*axes)] if axes else [{}]
 
@@ -280,7 +288,7 @@ class Model:
         """(mu, n_runs), each (n_points, n_cells), at scan points (search coordinates)."""
         by_family: dict = {}
         for k, p in enumerate(pts):
-            shape = p.get("shape", "spheres")
+            shape = p.get("shape", self.shape)
             frame = "scan" if "sensor_scan_rate" in p else "integrate"
             by_family.setdefault((shape, frame), []).append(k)
         mu = np.full((len(pts), data.y.size), np.nan)
@@ -395,6 +403,11 @@ def point_of(fitres: JointFit) -> dict:
     return {c: (v if isinstance(v, str) else to_x(c, v)) for c, v in fitres.estimate.items()}
 
 
+def point_of_best(fitres: JointFit) -> dict:
+    """The scan coordinates of a fit's best point (its chi^2 minimum)."""
+    return {c: (v if isinstance(v, str) else to_x(c, v)) for c, v in fitres.best_point.items()}
+
+
 def held_out(data: CellData, model: Model, *, pts=None, pred=None, cells=None
              ) -> tuple[np.ndarray, list]:
     """Residuals of each cell predicted by the parameters fitted on the other folds."""
@@ -407,10 +420,11 @@ def held_out(data: CellData, model: Model, *, pts=None, pred=None, cells=None
     c2cells = chi2_matrix(data, mu[:, idx], n[:, idx])
     for lab in np.unique(folds):
         test, train = np.flatnonzero(folds == lab), np.flatnonzero(folds != lab)
-        f = summarize(model, pts, np.nansum(c2cells[:, train], axis=1))
-        j = _nearest(pts, point_of(f))
+        c2 = np.nansum(c2cells[:, train], axis=1)
+        f = summarize(model, pts, c2)
+        j = int(np.argmin(c2))              # predict with the training fit's best point
         res[test] = data.y[idx[test]] - mu[j, idx[test]]
-        fits.append({"held_out": str(lab), "estimate": f.estimate})
+        fits.append({"held_out": str(lab), "estimate": f.best_point})
     return res, fits
 
 
@@ -439,7 +453,7 @@ def _bootstrap_indices(data: CellData, n_boot: int, seed: int) -> list[np.ndarra
 
 
 def forward_selection(data: CellData, candidates: list[str] | None = None, *,
-                      max_causes: int = 3, n_boot: int = 200, seed: int = 0) -> dict:
+                      max_causes: int = 3, n_boot: int = 2000, seed: int = 0) -> dict:
     """The selection path: baseline -> +1 -> +2 -> +3 (see the module docstring)."""
     names = available_causes(data) if candidates is None else list(candidates)
     boots = _bootstrap_indices(data, n_boot, seed)
@@ -452,9 +466,10 @@ def forward_selection(data: CellData, candidates: list[str] | None = None, *,
         pts = m.points(data)
         pred = m.predict(data, pts)
         res, fits = held_out(data, m, pts=pts, pred=pred)
-        boot = [rms(held_out(data, m, pts=pts, pred=pred, cells=b)[0]) for b in boots]
+        # paired bootstrap of the held-out residuals: the same resampled cells for every model
+        boot = np.array([rms(res[b]) for b in boots])
         out = {"model": m, "pts": pts, "pred": pred, "heldout": rms(res), "residuals": res,
-               "fold_fits": fits, "boot": np.array(boot), "fit": fit(data, m, pts=pts, pred=pred)}
+               "fold_fits": fits, "boot": boot, "fit": fit(data, m, pts=pts, pred=pred)}
         cache[causes] = out
         return out
 

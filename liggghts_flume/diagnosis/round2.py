@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ..errors import FlumeInputError
 from ..scoring import FORCE_FLOOR_N, log_force
 from . import features as F
 from . import joint
@@ -45,7 +46,7 @@ def measured_cells(measured_path=None) -> tuple[pd.DataFrame, float, int]:
 
 
 def criticize(features: pd.DataFrame, out_dir: Path | str | None = None, *,
-              measured_path=None, n_boot: int = 200, figures: bool = True) -> dict:
+              measured_path=None, n_boot: int = 2000, figures: bool = True) -> dict:
     t0 = time.monotonic()
     cells, s2_lab, lab_dof = measured_cells(measured_path)
     data = joint.build(cells, features, s2_lab=s2_lab)
@@ -68,11 +69,19 @@ def criticize(features: pd.DataFrame, out_dir: Path | str | None = None, *,
     final_m = joint.Model(tuple(sel["final_model"]))
     pts = final_m.points(data)
     pred = final_m.predict(data, pts)
-    k = joint._nearest(pts, joint.point_of(sel["final_fit"]))
+    k = joint._nearest(pts, joint.point_of_best(sel["final_fit"]))
     cells = cells.assign(sim_baseline_N=np.exp(mu0[0]), baseline_log_residual=res0,
                          sim_selected_N=np.exp(pred[0][k]),
                          selected_heldout_log_residual=final_res,
                          sd_log=np.sqrt(data.var(np.maximum(n0[0], 1.0))))
+    per_shape = {}
+    sensor_run = [c for c in sel["final_model"] if c != "shape"]
+    for shape in ("spheres", "clumps"):
+        try:
+            per_shape[shape] = validate(data, tuple(sensor_run), shape)
+            per_shape[shape]["baseline"] = validate(data, (), shape)
+        except FlumeInputError as err:          # no runs of that shape (or of its variants)
+            per_shape[shape] = {"error": str(err)}
     report = {
         "measured": "Tables 2-3 (inputs/measured)" if measured_path is None else str(measured_path),
         "n_cells": int(data.y.size), "force_floor_N": FORCE_FLOOR_N,
@@ -86,6 +95,7 @@ def criticize(features: pd.DataFrame, out_dir: Path | str | None = None, *,
         "selection_path": sel["path"],
         "steps": [{k: v for k, v in s.items()} for s in sel["steps"]],
         "selected": sel["selected"],
+        "per_shape": per_shape,
         "sensor_grid": F.describe_grid(),
         "n_runs": int(features["run_key"].nunique()),
         "n_boot": n_boot,
@@ -94,6 +104,44 @@ def criticize(features: pd.DataFrame, out_dir: Path | str | None = None, *,
     if out_dir is not None:
         write(report, cells, Path(out_dir), figures=figures)
     return report
+
+
+def validate(data, causes: tuple, shape: str) -> dict:
+    """The model ``causes`` with the stones as ``shape``: in-sample (fitted on all cells) and
+    held-out (fitted on one cluster, judged on the other) log-RMSE, the fraction of cells
+    within 2 SD, and the log-RMSE on the paper's 8 C1 PFC3D cells."""
+    from ..campaign.results import PAPER_PFC3D_C1_CLUMPS_WALL
+
+    m = joint.Model(causes, shape=shape)
+    pts = m.points(data)
+    pred = m.predict(data, pts)
+    f = joint.fit(data, m, pts=pts, pred=pred)
+    k = joint._nearest(pts, joint.point_of_best(f))
+    res_in = data.y - pred[0][k]
+    sd = np.sqrt(data.var(np.maximum(pred[1][k], 1.0)))
+    res_ho, fold_fits = joint.held_out(data, m, pts=pts, pred=pred)
+    cells = data.cells
+    paper = np.array([(r["cluster"] == "C1" and r["location"] == "wall"
+                       and (float(r["angle_deg"]), round(float(r["offset_m"]), 2))
+                       in PAPER_PFC3D_C1_CLUMPS_WALL) for _, r in cells.iterrows()])
+    return {"causes": list(causes), "estimate": f.estimate, "ci": f.ci,
+            "log_rmse": joint.rms(res_in), "heldout_log_rmse": joint.rms(res_ho),
+            "within_2sd_fraction": float(np.mean(np.abs(res_in / sd) <= 2.0)),
+            "heldout_within_2sd_fraction": float(np.mean(np.abs(res_ho / sd) <= 2.0)),
+            "paper_cells_log_rmse": joint.rms(res_in[paper]),
+            "paper_cells_heldout_log_rmse": joint.rms(res_ho[paper]),
+            "log_rmse_by_angle": {f"{a:g}": joint.rms(res_in[cells["angle_deg"] == a])
+                                  for a in sorted(cells["angle_deg"].unique())},
+            "log_rmse_by_location": {loc: joint.rms(res_in[cells["location"] == loc])
+                                     for loc in sorted(cells["location"].unique())},
+            "fold_fits": fold_fits}
+
+
+def heldout_by_shape(report: dict) -> dict:
+    """The per-shape validation block of a round-2 report (what an adopted model's campaign
+    records as its held-out figures)."""
+    return {shape: {k: v for k, v in block.items() if k != "baseline"}
+            for shape, block in report.get("per_shape", {}).items()}
 
 
 def _clean(obj):
@@ -166,6 +214,17 @@ def markdown(r: dict) -> str:
         lines.append(f"- **{s['cause']}** = {_fmt(s['estimate'])}"
                      + (f" (95 % [{_fmt(ci[0])}, {_fmt(ci[1])}])" if ci else "")
                      + f"; search {s['search']}")
+    lines += ["", "## Per shape: the selected pad and run causes, refitted with each shape", "",
+              "| shape | model | log-RMSE (in-sample) | held-out log-RMSE | within 2 SD | "
+              "paper's 8 C1 cells |", "|---|---|---|---|---|---|"]
+    for shape, blk in r.get("per_shape", {}).items():
+        if "error" in blk:
+            lines.append(f"| {shape} | - | {blk['error']} | | | |")
+            continue
+        for label, b in (("baseline", blk["baseline"]), ("selected", blk)):
+            lines.append(f"| {shape} | {label}: {', '.join(b['causes']) or '-'} | "
+                         f"{b['log_rmse']:.3f} | {b['heldout_log_rmse']:.3f} | "
+                         f"{b['within_2sd_fraction']:.0%} | {b['paper_cells_log_rmse']:.3f} |")
     lines += ["", "![selection path](selection_path.png)", "",
               "![measured vs simulated](measured_vs_simulated.png)", ""]
     return "\n".join(lines) + "\n"

@@ -1,0 +1,195 @@
+"""Named, versioned models: the calibrated baseline and the extensions a criticism adopted.
+
+A model is what a run is given on top of a Scenario's calibrated contact: changes to the
+contact (run causes, e.g. the run-out floor's friction) and the pad model that reads the run
+(the sensor causes).  ``baseline`` is the calibrated contact with the assumed pad (integrating
+10 ms frames at 100 Hz, no lag, the rated capacities).  Extensions live in
+``inputs/models/<name>.toml``, written by ``flume adopt`` from a criticism's report (never by
+hand), with their provenance: which report chose each value, on which data, with what interval.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .errors import FlumeInputError, ReadError, check_choice, check_positive, check_range
+
+MODEL_DIR = Path(__file__).resolve().parent.parent / "inputs" / "models"
+WALL_CAPACITY_PA = 345e3          # the paper's wall pads
+BASE_CAPACITY_PA = 138e3          # the paper's landing pads
+CONTACT_KEYS = ("runout_friction", "runout_restitution", "wall_friction", "wall_restitution",
+                "rolling_friction", "wall_pad_restitution")
+
+
+@dataclass(frozen=True)
+class PadSettings:
+    """How the tactile pads read a run (postproc.sensor / postproc.pad_response)."""
+
+    frame: str = "integrate"
+    rate_hz: float = 100.0
+    window_s: float = 0.01
+    response_time_s: float = 0.0
+    wall_capacity_pa: float = WALL_CAPACITY_PA
+    base_capacity_pa: float = BASE_CAPACITY_PA
+
+    def __post_init__(self):
+        check_choice("frame", self.frame, ("integrate", "scan"))
+        check_positive("rate_hz", self.rate_hz, "Hz")
+        check_positive("window_s", self.window_s, "s")
+        check_range("response_time_s", self.response_time_s, 0.0, 10.0, unit="s")
+        check_positive("wall_capacity_pa", self.wall_capacity_pa, "Pa")
+        check_positive("base_capacity_pa", self.base_capacity_pa, "Pa")
+
+    def sensor(self, location: str):
+        """The TactileSensor of the wall pad (``wall``) or of a landing pad (``base``)."""
+        from postproc.sensor import TactileSensor
+
+        cap = self.wall_capacity_pa if location == "wall" else self.base_capacity_pa
+        return TactileSensor(capacity_pa=cap, sampling_rate_hz=self.rate_hz,
+                             window_s=self.window_s, frame=self.frame,
+                             response_time_s=self.response_time_s)
+
+    def describe(self) -> str:
+        f = (f"integrating {self.window_s * 1e3:.3g} ms frames at {self.rate_hz:g} Hz"
+             if self.frame == "integrate" else f"instantaneous scans at {self.rate_hz:g} Hz")
+        lag = (f", dielectric lag {self.response_time_s * 1e3:.3g} ms"
+               if self.response_time_s > 0 else ", no lag")
+        return (f"{f}{lag}, cells capped at {self.wall_capacity_pa / 1e3:.4g} kPa (wall) / "
+                f"{self.base_capacity_pa / 1e3:.4g} kPa (landing)")
+
+
+@dataclass(frozen=True)
+class FlumeModel:
+    name: str = "baseline"
+    version: int = 0
+    contact: dict = field(default_factory=dict)      # ContactModel field -> value
+    pad: PadSettings = PadSettings()
+    shape: str | None = None                         # the shape the criticism preferred
+    provenance: dict = field(default_factory=dict)
+    source: str = "built-in baseline"
+
+    def apply(self, scenario):
+        """``scenario`` with this model's contact changes (its calibrated contact otherwise)."""
+        if not self.contact:
+            return scenario
+        return scenario.replace(contact=dataclasses.replace(scenario.contact, **self.contact))
+
+    def label(self) -> str:
+        return self.name if not self.version else f"{self.name} (v{self.version})"
+
+
+def load_model(name_or_path: str | Path | None = "baseline") -> FlumeModel:
+    """``baseline``, a name in inputs/models, or a TOML file's path; validated as a whole."""
+    if name_or_path in (None, "baseline"):
+        return FlumeModel()
+    path = Path(name_or_path)
+    if not path.suffix:
+        path = MODEL_DIR / f"{name_or_path}.toml"
+    if not path.exists():
+        known = ", ".join(["baseline"] + sorted(p.stem for p in MODEL_DIR.glob("*.toml")))
+        raise FlumeInputError("model", str(name_or_path), f"one of {known}, or a .toml file")
+    try:
+        doc = tomllib.loads(path.read_text())
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ReadError(f"{path}: not a model file ({exc})") from None
+    allowed = {"model", "contact", "pad", "provenance"}
+    for key in doc:
+        if key not in allowed:
+            raise FlumeInputError(f"{path}: section", key, ", ".join(sorted(allowed)))
+    meta = doc.get("model", {})
+    for key in meta:
+        if key not in ("name", "version", "shape", "description"):
+            raise FlumeInputError(f"{path}: [model] key", key, "name, version, shape, description")
+    contact = dict(doc.get("contact", {}))
+    for key, v in contact.items():
+        if key not in CONTACT_KEYS:
+            raise FlumeInputError(f"{path}: [contact] key", key, ", ".join(CONTACT_KEYS))
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise FlumeInputError(f"{path}: [contact] {key}", v, "a number")
+    pad_doc = dict(doc.get("pad", {}))
+    pad_keys = [f.name for f in dataclasses.fields(PadSettings)]
+    for key in pad_doc:
+        if key not in pad_keys:
+            raise FlumeInputError(f"{path}: [pad] key", key, ", ".join(pad_keys))
+    try:
+        pad = PadSettings(**pad_doc)
+    except FlumeInputError as err:
+        raise FlumeInputError(f"{path}: [pad] {err.parameter}", err.value, err.allowed) from None
+    from .contact import ContactModel
+
+    try:
+        ContactModel(**contact)                # the ranges ContactModel allows
+    except FlumeInputError as err:
+        raise FlumeInputError(f"{path}: [contact] {err.parameter}", err.value,
+                              err.allowed) from None
+    shape = meta.get("shape")
+    if shape is not None:
+        check_choice(f"{path}: [model] shape", shape, ("spheres", "clumps"))
+    return FlumeModel(name=str(meta.get("name", path.stem)), version=int(meta.get("version", 1)),
+                      contact=contact, pad=pad, shape=shape,
+                      provenance=dict(doc.get("provenance", {})), source=str(path))
+
+
+# --- adopting a criticism's selection -------------------------------------------------
+
+def model_from_selection(selected: list[dict]) -> tuple[dict, dict, str | None]:
+    """(contact changes, pad fields, shape) of a report's ``selected`` causes."""
+    contact, pad, shape = {}, {}, None
+    for s in selected:
+        c, v = s["cause"], s["estimate"]
+        if c == "sensor_window":
+            pad.update(frame="integrate", window_s=float(v))
+        elif c == "sensor_scan_rate":
+            pad.update(frame="scan", rate_hz=float(v))
+        elif c == "sensor_response_time":
+            pad["response_time_s"] = float(v)
+        elif c == "sensor_capacity":
+            pad.update(wall_capacity_pa=float(v) * 1e3,
+                       base_capacity_pa=float(v) * 1e3 * BASE_CAPACITY_PA / WALL_CAPACITY_PA)
+        elif c == "shape":
+            shape = str(v)
+        elif c in CONTACT_KEYS:
+            contact[c] = float(v)
+        else:
+            raise FlumeInputError("selected cause", c, "a cause the model file can hold")
+    return contact, pad, shape
+
+
+def model_toml(name: str, version: int, report: dict, report_path: str) -> str:
+    """The model file's text: every value from the report's selection, with its provenance."""
+    contact, pad, shape = model_from_selection(report["selected"])
+    lines = [f"# {name}: written by `flume adopt` from {report_path}; do not edit by hand.",
+             "[model]", f'name = "{name}"', f"version = {version}"]
+    if shape:
+        lines.append(f'shape = "{shape}"')
+    lines.append('description = "the calibrated contact with the causes the model criticism '
+                 'selected (forward selection, held out by cluster)"')
+    lines += ["", "[contact]"] + [f"{k} = {_num(v)}" for k, v in contact.items()]
+    lines += ["", "[pad]"] + [f'{k} = "{v}"' if isinstance(v, str) else f"{k} = {_num(v)}"
+                              for k, v in pad.items()]
+    lines += ["", "[provenance]", f'report = "{report_path}"',
+              f'data = "{report.get("measured", "")}"',
+              f'held_out = "{report.get("held_out", "")}"']
+    path = report.get("selection_path", [])
+    if path:
+        lines.append(f"baseline_heldout_log_rmse = {_num(path[0]['heldout_log_rmse'])}")
+        lines.append(f"selected_heldout_log_rmse = {_num(path[-1]['heldout_log_rmse'])}")
+    for s in report["selected"]:
+        ci = s.get("ci") or []
+        lines.append(f'{s["cause"]} = {{ estimate = {_val(s["estimate"])}, '
+                     + (f"ci = [{_num(ci[0])}, {_num(ci[1])}], " if ci else "")
+                     + f'search = "{s.get("search", "")}" }}')
+    return "\n".join(lines) + "\n"
+
+
+def _num(v) -> str:
+    v = float(v)
+    return repr(float(f"{v:.6g}")) if math.isfinite(v) else "nan"
+
+
+def _val(v) -> str:
+    return f'"{v}"' if isinstance(v, str) else _num(v)

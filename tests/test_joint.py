@@ -1,0 +1,119 @@
+"""Joint fits and the forward selection on features tables whose answer is known (no solver).
+
+The synthetic features have a sensed peak that falls with the frame window and the
+dielectric's lag and saturates at the capacity, each cell with its own sensitivity; the
+"measured" cells are that model at planted values (drawn afresh each run from a range, the
+seed printed) with the lab's scatter.  The selection must find the planted causes, and no
+cause when nothing is planted.
+"""
+
+import math
+import random
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from liggghts_flume.diagnosis import features as F
+from liggghts_flume.diagnosis import joint
+from liggghts_flume.diagnosis.round2 import measured_cells
+from liggghts_flume.errors import FlumeInputError
+
+CONFIGS = [(c, a, o) for c in ("C1", "C2") for a in (30.0, 45.0, 60.0)
+           for o in (0.0, 0.25, 0.40, 0.60)]
+
+
+def _truth(rng, n_cells):
+    return {"level": rng.uniform(np.log(5), np.log(800), n_cells),
+            "beta": rng.uniform(0.2, 0.9, n_cells),        # window sensitivity
+            "headroom": rng.uniform(0.5, 4.5, n_cells)}     # log capacity margin at 345 kPa
+
+
+def _log_peak(t, i, window, tau, cap_kpa, shape_shift=0.0):
+    w = max(window, tau, F.BASE_WINDOW_S)
+    lp = t["level"][i] + shape_shift - t["beta"][i] * math.log(w / F.BASE_WINDOW_S)
+    # a cell saturates when its load density exceeds the capacity: at 15-60 kPa about half
+    # of the cells do, so both the window (unsaturated cells) and the capacity show
+    cap = math.log(cap_kpa / 345.0) + t["level"][i] + t["headroom"][i]
+    return min(lp, cap)
+
+
+def _tables(t, cells, planted, rng, noise=0.15):
+    rows, meas = [], []
+    specs = F.frame_specs()
+    for i, r in cells.iterrows():
+        for shape, shift in (("spheres", 0.0), ("clumps", -0.6)):
+            for seed in (1, 2, 3):
+                key = f"flume-{shape}-{i}-{seed}"
+                eps = rng.normal(0, noise)
+                for frame, rate, window in specs:
+                    w = window if frame == "integrate" else 1.0 / rate
+                    for tau in F.RESPONSE_TIMES_S:
+                        for cap in F.CAPACITIES_KPA:
+                            rows.append((key, r["cluster"], r["angle_deg"], r["offset_m"], shape,
+                                         seed, r["location"], frame, rate, window, tau, cap,
+                                         math.exp(_log_peak(t, i, w, tau, cap, shift) + eps)))
+        true = _log_peak(t, i, planted.get("sensor_window", F.BASE_WINDOW_S), 0.0,
+                         planted.get("sensor_capacity", 345.0))
+        for test in (1, 2, 3):
+            meas.append((r["cluster"], r["angle_deg"], r["offset_m"], r["location"], test,
+                         math.exp(true + rng.normal(0, 0.3))))
+    cols = ["run_key", "cluster", "angle_deg", "offset_m", "shape", "seed", "location", "frame",
+            "rate_hz", "window_s", "response_time_s", "wall_capacity_kpa", "peak_N"]
+    f = pd.DataFrame(rows, columns=cols)
+    for c in F.RUN_CAUSE_COLUMNS:
+        f[c] = 0.38
+    f["bed"] = "perforated"
+    m = pd.DataFrame(meas, columns=["cluster", "angle_deg", "offset_m", "location", "test",
+                                    "force_N"])
+    return f, m
+
+
+def _cells():
+    return pd.DataFrame([(c, a, o, loc) for c, a, o in CONFIGS
+                         for loc in (("wall", "base") if o > 0 else ("wall",))],
+                        columns=["cluster", "angle_deg", "offset_m", "location"])
+
+
+def _data(planted, seed, tmp_path):
+    rng = np.random.default_rng(seed)
+    cells = _cells()
+    t = _truth(rng, len(cells))
+    feats, meas = _tables(t, cells, planted, rng)
+    path = tmp_path / "measured.csv"
+    meas.to_csv(path, index=False)
+    mc, s2, _ = measured_cells(path)
+    return joint.build(mc, feats, s2_lab=s2)
+
+
+def test_a_planted_window_and_capacity_are_both_selected_with_intervals_that_hold_them(tmp_path):
+    seed = random.SystemRandom().randrange(10 ** 6)
+    rng = random.Random(seed)
+    # ranges where both effects show: a longer window lowers the frames below any capacity
+    # in this synthetic pad, and a higher capacity saturates too few cells to be seen
+    planted = {"sensor_window": math.exp(rng.uniform(math.log(0.02), math.log(0.15))),
+               "sensor_capacity": math.exp(rng.uniform(math.log(8.0), math.log(25.0)))}
+    print(f"replay: seed {seed}, planted {planted}")
+    data = _data(planted, seed, tmp_path)
+    sel = joint.forward_selection(data, ["sensor_window", "sensor_capacity", "shape"],
+                                  seed=seed)
+    chosen = {s["cause"]: s for s in sel["selected"]}
+    assert set(chosen) == {"sensor_window", "sensor_capacity"}, sel["steps"]
+    for name, value in planted.items():
+        est = chosen[name]["estimate"]
+        assert abs(math.log(est / value)) < 0.35, (name, est, value, seed)
+    # each kept step lowered the held-out error by more than its interval's width from 0
+    assert all(s["gain_ci"][0] > 0 for s in sel["steps"] if s["kept"])
+
+
+def test_nothing_is_selected_when_the_baseline_is_right(tmp_path):
+    seed = random.SystemRandom().randrange(10 ** 6)
+    print(f"replay: seed {seed}")
+    data = _data({}, seed, tmp_path)
+    sel = joint.forward_selection(data, ["sensor_window", "sensor_capacity"], seed=seed)
+    assert sel["selected"] == [], sel["steps"]
+
+
+def test_two_frame_formations_cannot_be_combined(tmp_path):
+    with pytest.raises(FlumeInputError, match="frame formation"):
+        joint.Model(("sensor_window", "sensor_scan_rate"))
