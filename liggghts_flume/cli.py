@@ -45,6 +45,8 @@ def _scenario_args(p: argparse.ArgumentParser) -> None:
     g.add_argument("--model", default="baseline",
                    help="baseline (calibrated contact, assumed pads) or an adopted model: a name "
                         "in inputs/models (e.g. extended-v1) or a .toml file")
+    g.add_argument("--export", action="store_true",
+                   help="also write the ParaView time series (RUN_DIR/paraview)")
 
 
 def _scenario(a):
@@ -90,7 +92,10 @@ def cmd_run(a) -> int:
     scenario = model.apply(_scenario(a))
     record = run_flume(scenario, store=RunStore(a.store))
     print(f"run directory: {record.path} (model: {model.label()})")
-    return _report(record.path, Path(a.out) if a.out else record.path / "report", model)
+    rc = _report(record.path, Path(a.out) if a.out else record.path / "report", model)
+    if getattr(a, "export", False):
+        _export(record.path, None, 1, model)
+    return rc
 
 
 def cmd_plot(a) -> int:
@@ -145,6 +150,10 @@ def cmd_campaign(a) -> int:
               f"{', '.join(str(p) for p in result.paths.values())}")
     except CampaignFailed as err:
         failed = err
+    if a.export and failed is None:
+        for run_dir in result.runs["run_dir"]:
+            if not (Path(run_dir) / "paraview" / "export.json").exists():
+                _export(Path(run_dir), None, 1, model)
     # figures of what finished, also when some runs failed (their cells have fewer seeds)
     if not a.no_figures and (failed is None or len(failed.failures) < len(scenarios)):
         from postproc.campaign_figures import campaign_figures
@@ -252,6 +261,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-figures", action="store_true", help="tables only")
     p.add_argument("--model", default="baseline",
                    help="baseline or an adopted model (inputs/models/NAME.toml or a file)")
+    p.add_argument("--export", action="store_true",
+                   help="write each finished run's ParaView time series (RUN_DIR/paraview)")
     p.set_defaults(func=cmd_campaign)
 
     p = sub.add_parser("calibrate", help="drop or heap test calibration (Tables 4, 5) -> "
@@ -309,6 +320,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--bootstrap", type=int, default=2000, help="bootstrap resamples (default 2000)")
     p.set_defaults(func=cmd_criticize)
 
+    p = sub.add_parser("export", help="a finished run as a ParaView time series "
+                       "(stones.pvd, meshes.pvd, pads.pvd, view.py)")
+    p.add_argument("run_dir")
+    p.add_argument("--out", default=None, help="directory (default RUN_DIR/paraview)")
+    p.add_argument("--every", type=int, default=1, help="every Nth particle frame (default 1)")
+    p.add_argument("--model", default="baseline", help="the pad model of the pressures")
+    p.set_defaults(func=cmd_export)
+
     p = sub.add_parser("adopt", help="write a criticism's selected causes as a named model "
                        "(inputs/models/NAME.toml) with their provenance")
     p.add_argument("--report", default="results/diagnosis/report.json")
@@ -317,6 +336,28 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default=None, help="file (default inputs/models/NAME.toml)")
     p.set_defaults(func=cmd_adopt)
     return parser
+
+
+def _export(run_dir, out, every, model) -> None:
+    import time
+
+    from postproc.export import export_run
+
+    t0 = time.monotonic()
+    info = export_run(run_dir, out, every=every, pad=model.pad)
+    print(f"ParaView: {info['frames']} frames, {info['bytes'] / 1e6:.1f} MB in "
+          f"{time.monotonic() - t0:.1f} s -> {Path(info['files']['stones']).parent}; open with "
+          f"pvpython {Path(info['files']['stones']).parent / 'view.py'}")
+
+
+def cmd_export(a) -> int:
+    from .models import load_model
+
+    run_dir = Path(a.run_dir)
+    if not (run_dir / "manifest.json").exists():
+        raise FlumeInputError("RUN_DIR", str(run_dir), "a finished flume run directory")
+    _export(run_dir, a.out, a.every, load_model(a.model))
+    return 0
 
 
 def cmd_adopt(a) -> int:

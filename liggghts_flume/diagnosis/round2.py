@@ -27,7 +27,8 @@ from .stats import pooled_variance
 FOLD_BY = "cluster"
 
 
-def measured_cells(measured_path=None) -> tuple[pd.DataFrame, float, int]:
+def measured_cells(measured_path=None, fold_by: str = FOLD_BY
+                   ) -> tuple[pd.DataFrame, float, int]:
     """Cells (mean log force, test count, fold) and the pooled single-test log variance."""
     from postproc.measured import read_impact_forces
 
@@ -40,18 +41,20 @@ def measured_cells(measured_path=None) -> tuple[pd.DataFrame, float, int]:
                       "measured_sd_N": g["force_N"].std(ddof=1)}).reset_index()
     t["angle_deg"] = t["angle_deg"].astype(float)
     t["offset_m"] = t["offset_m"].astype(float)
-    t["fold"] = t[FOLD_BY]
+    t["fold"] = t[fold_by]
     s2, dof = pooled_variance([grp.to_numpy() for _, grp in m.groupby(key)["logF"]])
     return t, s2, dof
 
 
 def criticize(features: pd.DataFrame, out_dir: Path | str | None = None, *,
-              measured_path=None, n_boot: int = 2000, figures: bool = True) -> dict:
+              measured_path=None, n_boot: int = 2000, figures: bool = True,
+              fold_by: str = FOLD_BY, candidates: list[str] | None = None) -> dict:
     t0 = time.monotonic()
-    cells, s2_lab, lab_dof = measured_cells(measured_path)
+    cells, s2_lab, lab_dof = measured_cells(measured_path, fold_by)
     data = joint.build(cells, features, s2_lab=s2_lab)
     single = []
-    for name in joint.available_causes(data):
+    names = joint.available_causes(data) if candidates is None else list(candidates)
+    for name in names:
         m = joint.Model((name,))
         pts = m.points(data)
         pred = m.predict(data, pts)
@@ -64,7 +67,7 @@ def criticize(features: pd.DataFrame, out_dir: Path | str | None = None, *,
     mu0, n0 = base.predict(data, [{}])
     res0 = data.y - mu0[0]
     chi2_0 = float(np.nansum(joint.chi2_matrix(data, mu0, n0)))
-    sel = joint.forward_selection(data, n_boot=n_boot)
+    sel = joint.forward_selection(data, names, n_boot=n_boot)
     final_res = sel["final_residuals"]
     final_m = joint.Model(tuple(sel["final_model"]))
     pts = final_m.points(data)
@@ -85,7 +88,7 @@ def criticize(features: pd.DataFrame, out_dir: Path | str | None = None, *,
     report = {
         "measured": "Tables 2-3 (inputs/measured)" if measured_path is None else str(measured_path),
         "n_cells": int(data.y.size), "force_floor_N": FORCE_FLOOR_N,
-        "held_out": f"folds by {FOLD_BY} (fit on one cluster's cells, judged on the other's)",
+        "held_out": f"folds by {fold_by} (fitted on one fold's cells, judged on the other's)",
         "noise_model": {"s_lab_log": math.sqrt(s2_lab), "s_lab_dof": lab_dof,
                         "s_seed_log": math.sqrt(data.s2_seed)},
         "baseline": {"model": "spheres, calibrated contact, pad integrating 10 ms at 100 Hz, "

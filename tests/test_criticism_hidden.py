@@ -1,0 +1,115 @@
+"""Hidden effects for the round-2 criticism, with LIGGGHTS on the small scenario.
+
+Synthetic "measured" data: each cell's three tests are flume runs of their own (packings the
+baseline never sees), with the planted causes switched on -- a run cause in the runs, a pad
+cause in how they are read -- times the lab's scatter.  Each planted value is drawn afresh from a
+range (the seed is printed, so a failure can be replayed); only the CSV reaches the criticism,
+which must select the planted causes and estimate them.
+"""
+
+import math
+import random
+import shutil
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from liggghts_flume.diagnosis import features as F
+from liggghts_flume.diagnosis.causes import get_cause
+from liggghts_flume.diagnosis.round2 import criticize
+from liggghts_flume.diagnosis.scenarios import get_scenario
+from liggghts_flume.diagnosis.synthesize import measured_log_sd
+from liggghts_flume.diagnosis.variants import ensure_runs
+from postproc.pad_response import PadModel, PadSignal
+from postproc.run import FlumeRunResult
+
+pytestmark = [pytest.mark.liggghts, pytest.mark.diagnosis,
+              pytest.mark.skipif(shutil.which("liggghts") is None,
+                                 reason="LIGGGHTS not installed (make system-deps)")]
+RUNOUT_NODES = (0.8, 1.4)          # the run-out friction's variant runs (baseline 0.38)
+
+
+@pytest.fixture(scope="module")
+def store(tmp_path_factory):
+    import os
+
+    root = os.environ.get("LIGGGHTS_FLUME_TEST_STORE")
+    return root or str(tmp_path_factory.mktemp("criticism-store"))
+
+
+def _features(store, sc, runout_values=()):
+    """Features of the baseline runs (3 seeds) and the run-out variants (1 seed)."""
+    scen = [sc.scenario(*cfg, s) for cfg in sc.configurations for s in sc.seeds]
+    cause = get_cause("runout_friction")
+    scen += [cause.apply_run(sc.scenario(*cfg, 1), v) for v in runout_values
+             for cfg in sc.configurations]
+    done = ensure_runs(scen, store_root=store)
+    bad = [r for _, r in done if isinstance(r, Exception)]
+    assert not bad, bad[:2]
+    return F.collect_features([r for _, r in done], cache_dir=f"{store}/.features")
+
+
+def _measured(store, sc, planted, seed, path):
+    """Three tests a cell: runs at new packings with the run cause, read by the planted pad."""
+    pad = dict(frame="integrate", rate_hz=100.0, window_s=0.01, response_time_s=0.0)
+    if "sensor_scan_rate" in planted:
+        pad.update(frame="scan", rate_hz=planted["sensor_scan_rate"])
+    if "sensor_window" in planted:
+        pad.update(window_s=planted["sensor_window"])
+    scen, keys = [], []
+    for cfg in sc.configurations:
+        for k, s in enumerate(sc.synthetic_seeds(seed), 1):
+            x = sc.scenario(*cfg, s)
+            if "runout_friction" in planted:
+                x = get_cause("runout_friction").apply_run(x, planted["runout_friction"])
+            scen.append(x)
+            keys.append((cfg, k))
+    done = ensure_runs(scen, store_root=store)
+    rng = np.random.default_rng(seed)
+    sd = measured_log_sd()
+    rows = []
+    for (cfg, k), (_, run) in zip(keys, done):
+        assert not isinstance(run, Exception), run
+        r = FlumeRunResult(run)
+        for loc, padname in F.LOCATION_PAD.items():
+            if padname not in r.pads:
+                continue
+            cap = 345e3 if loc == "wall" else 138e3
+            f = PadSignal.from_run(r, padname).expected_peak(PadModel(capacity_pa=cap, **pad))
+            rows.append((cfg[0], cfg[1], cfg[2], loc, k, f * math.exp(rng.normal(0, sd))))
+    pd.DataFrame(rows, columns=["cluster", "angle_deg", "offset_m", "location", "test",
+                                "force_N"]).to_csv(path, index=False)
+    return path
+
+
+def test_a_planted_scan_rate_is_found(store, tmp_path):
+    seed = random.SystemRandom().randrange(10 ** 5)
+    rate = math.exp(random.Random(seed).uniform(math.log(3.0), math.log(30.0)))
+    print(f"replay: seed {seed}, sensor_scan_rate {rate:.3g} Hz")
+    sc = get_scenario("small")
+    feats = _features(store, sc)
+    measured = _measured(store, sc, {"sensor_scan_rate": rate}, seed, tmp_path / "m.csv")
+    rep = criticize(feats, tmp_path / "report", measured_path=measured, fold_by="offset_m",
+                    candidates=["sensor_window", "sensor_scan_rate", "sensor_response_time",
+                                "sensor_capacity"], figures=False)
+    first = rep["selected"][0] if rep["selected"] else None
+    assert first is not None and first["cause"] == "sensor_scan_rate", rep["steps"]
+    assert abs(math.log(first["estimate"] / rate)) < math.log(2.0), (first, rate)
+
+
+def test_a_planted_pair_run_out_friction_and_window_are_both_found(store, tmp_path):
+    seed = random.SystemRandom().randrange(10 ** 5)
+    rng = random.Random(seed)
+    planted = {"runout_friction": rng.uniform(0.9, 1.3),
+               "sensor_window": math.exp(rng.uniform(math.log(0.05), math.log(0.2)))}
+    print(f"replay: seed {seed}, planted {planted}")
+    sc = get_scenario("small")
+    feats = _features(store, sc, RUNOUT_NODES)
+    measured = _measured(store, sc, planted, seed, tmp_path / "m.csv")
+    rep = criticize(feats, tmp_path / "report", measured_path=measured, fold_by="offset_m",
+                    candidates=["runout_friction", "sensor_window", "sensor_capacity",
+                                "sensor_response_time"], figures=False)
+    chosen = {s["cause"]: s for s in rep["selected"]}
+    assert {"runout_friction", "sensor_window"} <= set(chosen), rep["steps"]
+    assert abs(math.log(chosen["sensor_window"]["estimate"] / planted["sensor_window"])) < 0.7
