@@ -9,7 +9,7 @@ STAMP   := $(VENV)/.installed
 SUDO    := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 APT     := DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get
 
-.PHONY: install system-deps demo test test-diagnosis test-slow meshes calibrate bench campaign campaign-small diagnose diagnose-small clean distclean
+.PHONY: install system-deps demo test test-diagnosis test-slow meshes calibrate bench campaign campaign-small campaign-extended diagnose diagnose-rerun diagnose-round1 diagnose-small clean distclean
 
 ## system-deps: LIGGGHTS (Debian's liggghts) and the GL/EGL libraries off-screen pyvista needs
 system-deps:
@@ -19,6 +19,8 @@ system-deps:
 	ldconfig -p | grep -q 'libGL.so.1' || missing="$$missing libgl1"; \
 	ldconfig -p | grep -q 'libXrender.so.1' || missing="$$missing libxrender1"; \
 	command -v stdbuf >/dev/null 2>&1 || missing="$$missing coreutils"; \
+	if command -v pvpython >/dev/null 2>&1 && ! command -v xvfb-run >/dev/null 2>&1; then \
+	  missing="$$missing xvfb"; fi; \
 	if [ -n "$$missing" ]; then \
 	  echo "installing Debian packages:$$missing"; \
 	  $(APT) update -qq && $(APT) install -y -qq $$missing; \
@@ -53,10 +55,20 @@ test-slow: install
 meshes: install
 	$(FLUME) mesh
 
-## diagnose: model criticism on the paper's Tables 2-3, spheres baseline (campaign runs reused)
-##           -> results/diagnosis/report.{md,json} + figures
+## diagnose: model criticism round 2 on Tables 2-3 from the committed features table
+##           (results/diagnosis/features.csv.gz; seconds, no LIGGGHTS) -> results/diagnosis/
 diagnose: install
-	$(FLUME) diagnose --scenario paper --out results/diagnosis
+	$(FLUME) criticize --features results/diagnosis/features.csv.gz --out results/diagnosis
+
+## diagnose-rerun: the same, recomputing the features from the run store (runs the campaign
+##                 grid and the run-out variants that are missing: hours on 2 cores)
+diagnose-rerun: install
+	$(FLUME) criticize --rerun --variant runout_friction=0.2,0.7,1.0,1.5 \
+	    --variant runout_restitution=0.06 --out results/diagnosis
+
+## diagnose-round1: the first model criticism (one cause at a time, run from the store)
+diagnose-round1: install
+	$(FLUME) diagnose --scenario paper --out results/diagnosis-round1
 
 ## diagnose-small: the same on synthetic data of the small scenario with a planted effect
 diagnose-small: install
@@ -76,6 +88,10 @@ calibrate: install
 ##           -> results/campaign/{runs,summary}.csv, metrics.json, figures (about 4 h on 2 cores)
 campaign: install
 	$(FLUME) campaign --out results/campaign
+
+## campaign-extended: the same grid with the adopted model (inputs/models/extended-v1.toml)
+campaign-extended: install
+	$(FLUME) campaign --model extended-v1 --out results/campaign-extended
 
 ## campaign-small: 8 of those runs (C1, 45 deg, x = 0 and 0.40 m, both shapes, 2 seeds)
 campaign-small: install

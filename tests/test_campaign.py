@@ -124,7 +124,10 @@ def test_summary_statistics_z_and_log_ratio():
     assert r["sim_sd_N"] == pytest.approx(np.sqrt(2.0))
     z = (r["sim_mean_N"] - r["measured_mean_N"]) / np.sqrt(r["measured_sd_N"] ** 2 / 3 + 2.0 / 2)
     assert r["z"] == pytest.approx(z)
-    assert r["log_ratio"] == pytest.approx(np.log(2 * 244.4 / r["measured_mean_N"]))
+    # the diagnosis's residual (scoring.py): mean log of the seeds - mean log of the tests
+    sims = np.log([2 * 244.4 - 1.0, 2 * 244.4 + 1.0]).mean()
+    tests = np.log([190.4, 259.9, 283.0]).mean()                 # Table 2, C1 45 deg x = 0
+    assert r["log_ratio"] == pytest.approx(sims - tests, abs=1e-3)
 
 
 def test_headline_table_bolds_the_shape_nearer_the_measurement():
@@ -213,8 +216,8 @@ def test_metrics_perfect_and_paper_cells():
     assert len(paper["cells"]) == 8 == len(PAPER_PFC3D_C1_CLUMPS_WALL)
     # the paper's own error on its 8 cells: e.g. 84 N against 85.4 N at 30 deg, x = 0
     first = paper["cells"][0]
-    assert first["paper_log_ratio"] == pytest.approx(np.log(84 / ((80.1 + 91.7 + 84.5) / 3)),
-                                                     abs=1e-4)
+    assert first["paper_log_ratio"] == pytest.approx(
+        np.log(84) - np.log([80.1, 91.7, 84.5]).mean(), abs=1e-4)
     assert 0 < paper["paper_log_rmse"] < 1.0
     doubled = campaign_metrics(summarize(_synthetic_runs(factor=2.0)))
     assert doubled["per_shape"]["spheres"]["log_rmse"] == pytest.approx(np.log(2), abs=0.1)

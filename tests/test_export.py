@@ -94,10 +94,13 @@ def test_view_opens_in_pvpython(exported, tmp_path):
     record, info, out = exported
     if shutil.which("pvpython") is None:
         pytest.skip("pvpython not installed (Debian: apt-get install paraview)")
+    import os
+
     cmd = ["pvpython", str(out / "view.py"), "--screenshot", str(tmp_path / "view.png")]
     if shutil.which("xvfb-run"):
         cmd = ["xvfb-run", "-a", "-s", "-screen 0 1600x1000x24"] + cmd
-    else:
-        cmd.insert(1, "--force-offscreen-rendering")
+    elif not os.environ.get("DISPLAY"):
+        # Debian's ParaView renders through X: without a screen it needs Xvfb
+        pytest.skip("no DISPLAY and no xvfb-run (make system-deps installs xvfb with paraview)")
     subprocess.run(cmd, check=True, timeout=300, capture_output=True)
     assert (tmp_path / "view.png").stat().st_size > 10_000
