@@ -123,6 +123,39 @@ def _heldout_metrics(model) -> dict:
     return {"heldout": heldout_by_shape(json.loads(Path(report).read_text()))}
 
 
+def _campaign_from_runs(a, model) -> int:
+    """The tables of a campaign's finished runs read by ``model``'s pads (no LIGGGHTS)."""
+    import pandas as pd
+
+    from .campaign.results import run_row, runs_table, write_results
+
+    if model.contact:
+        raise FlumeInputError("--from-runs", a.from_runs,
+                              f"a model without contact changes ({model.label()} changes "
+                              f"{', '.join(model.contact)}: its runs differ; run the campaign)")
+    path = Path(a.from_runs)
+    if not path.exists():
+        raise ReadError(f"{path}: no runs.csv")
+    dirs = pd.read_csv(path)["run_dir"].tolist()
+    missing = [d for d in dirs if not (Path(d) / "manifest.json").exists()]
+    if missing:
+        raise ReadError(f"{len(missing)} runs of {path} are not in this store, e.g. {missing[0]}")
+    rows = [dict(run_row(d, model.pad), run_dir=d) for d in dirs]
+    extra = {"model": model.label(), "model_source": model.source,
+             "pad_model": model.pad.describe(), "model_contact": model.contact,
+             "runs_from": str(path)}
+    extra.update(_heldout_metrics(model))
+    paths = write_results(runs_table(rows), Path(a.out), grid_name="paper", extra=extra)
+    print(f"{len(rows)} runs read with {model.label()}'s pads; tables: "
+          f"{', '.join(str(p) for p in paths.values())}")
+    if not a.no_figures:
+        from postproc.campaign_figures import campaign_figures
+
+        for fig in campaign_figures(Path(a.out)):
+            print(f"figure: {fig}")
+    return 0
+
+
 def cmd_campaign(a) -> int:
     from .campaign import (CampaignFailed, DaskExecutor, LocalPool, paper_grid, run_campaign,
                            small_grid)
@@ -132,6 +165,8 @@ def cmd_campaign(a) -> int:
     from .models import load_model
 
     model = load_model(a.model)
+    if a.from_runs:
+        return _campaign_from_runs(a, model)
     scenarios = small_grid(seeds=a.seeds or 2) if a.small else paper_grid(seeds=a.seeds or 3)
     scenarios = [model.apply(s) for s in scenarios]
     executor = DaskExecutor(a.scheduler) if a.scheduler else LocalPool(a.workers)
@@ -263,6 +298,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="baseline or an adopted model (inputs/models/NAME.toml or a file)")
     p.add_argument("--export", action="store_true",
                    help="write each finished run's ParaView time series (RUN_DIR/paraview)")
+    p.add_argument("--from-runs", default=None,
+                   help="a campaign's runs.csv: read those finished runs with --model's pads "
+                        "instead of running (only for a model without contact changes)")
     p.set_defaults(func=cmd_campaign)
 
     p = sub.add_parser("calibrate", help="drop or heap test calibration (Tables 4, 5) -> "
