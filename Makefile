@@ -19,7 +19,7 @@ system-deps:
 	ldconfig -p | grep -q 'libGL.so.1' || missing="$$missing libgl1"; \
 	ldconfig -p | grep -q 'libXrender.so.1' || missing="$$missing libxrender1"; \
 	command -v stdbuf >/dev/null 2>&1 || missing="$$missing coreutils"; \
-	if command -v pvpython >/dev/null 2>&1 && ! command -v xvfb-run >/dev/null 2>&1; then \
+	if command -v pvpython >/dev/null 2>&1 && ! command -v Xvfb >/dev/null 2>&1; then \
 	  missing="$$missing xvfb"; fi; \
 	if [ -n "$$missing" ]; then \
 	  echo "installing Debian packages:$$missing"; \

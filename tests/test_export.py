@@ -90,17 +90,49 @@ def test_pad_pressures_add_up_to_the_sensed_force(exported):
     assert checked > 0
 
 
+def _xvfb():
+    """An Xvfb screen of our own, waited for by its -displayfd handshake (it writes the display
+    number once it accepts connections; xvfb-run and a socket poll raced it under load)."""
+    import select
+
+    proc = subprocess.Popen(["Xvfb", "-displayfd", "1", "-screen", "0", "1600x1000x24",
+                             "-nolisten", "tcp"], stdout=subprocess.PIPE,
+                            stderr=subprocess.DEVNULL, text=True)
+    ready, _, _ = select.select([proc.stdout], [], [], 30.0)
+    line = proc.stdout.readline().strip() if ready else ""
+    if not line.isdigit():
+        proc.terminate()
+        pytest.fail("Xvfb did not start")
+    return proc, f":{line}"
+
+
 def test_view_opens_in_pvpython(exported, tmp_path):
+    import os
+
     record, info, out = exported
     if shutil.which("pvpython") is None:
         pytest.skip("pvpython not installed (Debian: apt-get install paraview)")
-    import os
-
-    cmd = ["pvpython", str(out / "view.py"), "--screenshot", str(tmp_path / "view.png")]
-    if shutil.which("xvfb-run"):
-        cmd = ["xvfb-run", "-a", "-s", "-screen 0 1600x1000x24"] + cmd
-    elif not os.environ.get("DISPLAY"):
+    env = dict(os.environ)
+    server = None
+    if shutil.which("Xvfb"):
+        server, env["DISPLAY"] = _xvfb()
+    elif not env.get("DISPLAY"):
         # Debian's ParaView renders through X: without a screen it needs Xvfb
-        pytest.skip("no DISPLAY and no xvfb-run (make system-deps installs xvfb with paraview)")
-    subprocess.run(cmd, check=True, timeout=300, capture_output=True)
+        pytest.skip("no DISPLAY and no Xvfb (make system-deps installs xvfb with paraview)")
+    try:
+        # Debian's pvpython lost its X connection to a fresh Xvfb in about 1 run of 4 here
+        # ("bad X server connection", the view never drawn): that one error is retried,
+        # any other fails at once
+        for _ in range(4):
+            done = subprocess.run(["pvpython", str(out / "view.py"), "--screenshot",
+                                   str(tmp_path / "view.png")], timeout=300,
+                                  capture_output=True, text=True, env=env)
+            errors = [ln for ln in (done.stdout + done.stderr).splitlines() if "ERR" in ln]
+            if done.returncode == 0 or not any("bad X server connection" in e for e in errors):
+                break
+        assert done.returncode == 0, errors[:3] or done.stderr[-500:]
+    finally:
+        if server is not None:
+            server.terminate()          # SIGTERM: Xvfb removes its lock and socket
+            server.wait()
     assert (tmp_path / "view.png").stat().st_size > 10_000
