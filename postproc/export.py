@@ -219,7 +219,7 @@ import os
 import sys
 
 from paraview.simple import (ColorBy, GetActiveViewOrCreate, GetAnimationScene, GetColorTransferFunction,
-                             Glyph, OpenDataFile, Render, SaveScreenshot, Show)
+                             GetScalarBar, Glyph, OpenDataFile, Render, SaveScreenshot, Show)
 
 here = os.path.dirname(os.path.abspath(__file__))
 view = GetActiveViewOrCreate("RenderView")
@@ -254,6 +254,11 @@ pressure = GetColorTransferFunction("pressure_Pa")
 pressure.RescaleTransferFunction(0.0, 345e3)
 pd_.SetScalarBarVisibility(view, True)
 
+for lut, title in ((speed, "stone speed (m/s)"), (pressure, "pad pressure (Pa)")):
+    bar = GetScalarBar(lut, view)
+    bar.Title, bar.ComponentTitle = title, ""
+    bar.TitleColor = bar.LabelColor = [0.0, 0.0, 0.0]
+view.OrientationAxesVisibility = 0
 view.CameraPosition = [1.5, -1.9, 2.3]
 view.CameraFocalPoint = [-0.45, 0.0, 0.3]
 view.CameraViewUp = [0.0, 0.0, 1.0]
