@@ -129,9 +129,13 @@ def load_model(name_or_path: str | Path | None = "baseline") -> FlumeModel:
     shape = meta.get("shape")
     if shape is not None:
         check_choice(f"{path}: [model] shape", shape, ("spheres", "clumps"))
+    try:                                  # the repository's own models by their relative path
+        source = str(path.resolve().relative_to(MODEL_DIR.parent.parent))
+    except ValueError:
+        source = str(path)
     return FlumeModel(name=str(meta.get("name", path.stem)), version=int(meta.get("version", 1)),
                       contact=contact, pad=pad, shape=shape,
-                      provenance=dict(doc.get("provenance", {})), source=str(path))
+                      provenance=dict(doc.get("provenance", {})), source=source)
 
 
 # --- adopting a criticism's selection -------------------------------------------------

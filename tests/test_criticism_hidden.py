@@ -27,7 +27,7 @@ from postproc.run import FlumeRunResult
 pytestmark = [pytest.mark.liggghts, pytest.mark.diagnosis,
               pytest.mark.skipif(shutil.which("liggghts") is None,
                                  reason="LIGGGHTS not installed (make system-deps)")]
-RUNOUT_NODES = (0.8, 1.4)          # the run-out friction's variant runs (baseline 0.38)
+ROLLING_NODES = (0.4, 0.6)         # rolling friction's variant runs (spheres' calibration 0.195)
 
 
 @pytest.fixture(scope="module")
@@ -38,12 +38,13 @@ def store(tmp_path_factory):
     return root or str(tmp_path_factory.mktemp("criticism-store"))
 
 
-def _features(store, sc, runout_values=()):
-    """Features of the baseline runs (3 seeds) and the run-out variants (1 seed)."""
+def _features(store, sc, variants=None):
+    """Features of the baseline runs (3 seeds) and a run cause's variants (1 seed)."""
     scen = [sc.scenario(*cfg, s) for cfg in sc.configurations for s in sc.seeds]
-    cause = get_cause("runout_friction")
-    scen += [cause.apply_run(sc.scenario(*cfg, 1), v) for v in runout_values
-             for cfg in sc.configurations]
+    for name, values in (variants or {}).items():
+        cause = get_cause(name)
+        scen += [cause.apply_run(sc.scenario(*cfg, 1), v) for v in values
+                 for cfg in sc.configurations]
     done = ensure_runs(scen, store_root=store)
     bad = [r for _, r in done if isinstance(r, Exception)]
     assert not bad, bad[:2]
@@ -61,8 +62,9 @@ def _measured(store, sc, planted, seed, path):
     for cfg in sc.configurations:
         for k, s in enumerate(sc.synthetic_seeds(seed), 1):
             x = sc.scenario(*cfg, s)
-            if "runout_friction" in planted:
-                x = get_cause("runout_friction").apply_run(x, planted["runout_friction"])
+            for name in ("runout_friction", "rolling_friction"):
+                if name in planted:
+                    x = get_cause(name).apply_run(x, planted[name])
             scen.append(x)
             keys.append((cfg, k))
     done = ensure_runs(scen, store_root=store)
@@ -98,18 +100,23 @@ def test_a_planted_scan_rate_is_found(store, tmp_path):
     assert abs(math.log(first["estimate"] / rate)) < math.log(2.0), (first, rate)
 
 
-def test_a_planted_pair_run_out_friction_and_window_are_both_found(store, tmp_path):
+def test_a_planted_pair_a_run_cause_and_a_pad_cause_are_both_found(store, tmp_path):
+    """Rolling friction (in the runs) and the frame window (in the pads).  The run-out floor's
+    friction is not the run cause here: on this scenario's short run-out (wall 0.25 m from the
+    toe) it moved nothing measurable (planted 0.93: held-out log-RMSE 0.1750 with and without
+    it, 2026-12-15)."""
     seed = random.SystemRandom().randrange(10 ** 5)
     rng = random.Random(seed)
-    planted = {"runout_friction": rng.uniform(0.9, 1.3),
+    planted = {"rolling_friction": rng.uniform(0.3, 0.5),
                "sensor_window": math.exp(rng.uniform(math.log(0.05), math.log(0.2)))}
     print(f"replay: seed {seed}, planted {planted}")
     sc = get_scenario("small")
-    feats = _features(store, sc, RUNOUT_NODES)
+    feats = _features(store, sc, {"rolling_friction": ROLLING_NODES})
     measured = _measured(store, sc, planted, seed, tmp_path / "m.csv")
     rep = criticize(feats, tmp_path / "report", measured_path=measured, fold_by="offset_m",
-                    candidates=["runout_friction", "sensor_window", "sensor_capacity",
+                    candidates=["rolling_friction", "sensor_window", "sensor_capacity",
                                 "sensor_response_time"], figures=False)
     chosen = {s["cause"]: s for s in rep["selected"]}
-    assert {"runout_friction", "sensor_window"} <= set(chosen), rep["steps"]
+    assert {"rolling_friction", "sensor_window"} <= set(chosen), rep["steps"]
     assert abs(math.log(chosen["sensor_window"]["estimate"] / planted["sensor_window"])) < 0.7
+    assert abs(chosen["rolling_friction"]["estimate"] - planted["rolling_friction"]) < 0.15
