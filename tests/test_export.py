@@ -120,15 +120,18 @@ def test_view_opens_in_pvpython(exported, tmp_path):
         # Debian's ParaView renders through X: without a screen it needs Xvfb
         pytest.skip("no DISPLAY and no Xvfb (make system-deps installs xvfb with paraview)")
     try:
-        # Debian's pvpython lost its X connection to a fresh Xvfb in about 1 run of 4 here
-        # ("bad X server connection", the view never drawn): that one error is retried,
-        # any other fails at once
-        for _ in range(4):
+        # Debian's ParaView 5.11 under Xvfb crashed in about 1 run of 4 here, before drawing:
+        # "bad X server connection" or a SIGSEGV inside vtkXOpenGLRenderWindow::Render.  Those
+        # two signatures are retried (5 tries: 1 in 1,000 to fail by chance); any other error
+        # (view.py itself) fails at once
+        for _ in range(5):
             done = subprocess.run(["pvpython", str(out / "view.py"), "--screenshot",
                                    str(tmp_path / "view.png")], timeout=300,
                                   capture_output=True, text=True, env=env)
             errors = [ln for ln in (done.stdout + done.stderr).splitlines() if "ERR" in ln]
-            if done.returncode == 0 or not any("bad X server connection" in e for e in errors):
+            crashed = done.returncode == -11 and "vtkXOpenGLRenderWindow" in done.stderr
+            if done.returncode == 0 or not (crashed or any("bad X server connection" in e
+                                                           for e in errors)):
                 break
         assert done.returncode == 0, errors[:3] or done.stderr[-500:]
     finally:
