@@ -24,6 +24,10 @@ from .predict import run_and_observe
 from .scenarios import DiagnosisScenario, get_scenario
 
 SIGNIFICANCE = 0.05
+# the single-cause diagnosis (round 1) tries these by default; the run-out floor's causes and
+# the fuller pad model are fitted jointly by round 2 (``flume criticize``, diagnosis.round2)
+ROUND1_CAUSES = ("shape", "rolling_friction", "friction", "restitution", "bed", "sensor_window",
+                 "sensor_capacity")
 
 
 def read_measured(path, scenario: DiagnosisScenario) -> pd.DataFrame:
@@ -87,7 +91,7 @@ def diagnose(measured_path, scenario: str | DiagnosisScenario = "small", *,
     """Run the diagnosis; write ``out_dir/report.json`` and ``report.md`` (with figures)."""
     t0 = time.monotonic()
     sc = get_scenario(scenario) if isinstance(scenario, str) else scenario
-    names = list(REGISTRY) if causes is None else list(causes)
+    names = list(ROUND1_CAUSES) if causes is None else list(causes)
     cause_objs = [get_cause(n) for n in names]
     measured = read_measured(measured_path, sc)
     cells = _cells_table(measured, sc)
