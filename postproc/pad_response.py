@@ -38,6 +38,19 @@ def check_frame(frame: str) -> str:
     return check_choice("frame", frame, FRAMES)
 
 
+def check_series(t_bin_end, force_bin) -> tuple[np.ndarray, np.ndarray]:
+    """A box-car force series as arrays: two 1-D arrays of equal length >= 2, times strictly
+    increasing (FlumeInputError otherwise)."""
+    t = np.asarray(t_bin_end, float)
+    f = np.asarray(force_bin, float)
+    if t.ndim != 1 or t.shape != f.shape or t.size < 2:
+        raise FlumeInputError("force series", f"shape {f.shape}",
+                              "two 1-D arrays of equal length >= 2")
+    if np.any(np.diff(t) <= 0):
+        raise FlumeInputError("force series times", "not increasing", "strictly increasing")
+    return t, f
+
+
 def first_order_response(force_bin: np.ndarray, bin_s: float, response_time_s: float
                          ) -> np.ndarray:
     """The lagged reading y of a box-car series F: dy/dt = (F - y)/tau, exact for a load
@@ -73,14 +86,8 @@ class PadSignal:
 
     def __init__(self, t_bin_end_s, normal_force_bin_N, snapshot_t_s, snapshot_cells_N,
                  cell_area_m2):
-        t = np.asarray(t_bin_end_s, float)
-        f = np.asarray(normal_force_bin_N, float)
-        if t.ndim != 1 or t.shape != f.shape or t.size < 2:
-            raise FlumeInputError("force series", f"shape {f.shape}",
-                                  "two 1-D arrays of equal length >= 2")
+        t, f = check_series(t_bin_end_s, normal_force_bin_N)
         dt = np.diff(t)
-        if np.any(dt <= 0):
-            raise FlumeInputError("force series times", "not increasing", "strictly increasing")
         self.bin_s = float(np.median(dt))
         # LIGGGHTS prints the time with 6 digits: bins jitter by that rounding, no more
         if np.max(np.abs(dt - self.bin_s)) > 0.25 * self.bin_s:

@@ -69,14 +69,10 @@ class TactileSensor:
 
         ``force_bin[i]`` is the mean force over (t_bin_end[i-1], t_bin_end[i]].
         """
-        t_bin_end = np.asarray(t_bin_end, float)
-        force_bin = np.asarray(force_bin, float)
-        if t_bin_end.ndim != 1 or t_bin_end.shape != force_bin.shape or t_bin_end.size < 2:
-            raise FlumeInputError("force series", f"shape {force_bin.shape}",
-                                  "two 1-D arrays of equal length >= 2")
+        from .pad_response import check_series
+
+        t_bin_end, force_bin = check_series(t_bin_end, force_bin)
         dt = np.diff(t_bin_end)
-        if np.any(dt <= 0):
-            raise FlumeInputError("force series times", "not increasing", "strictly increasing")
         t0 = t_bin_end[0] - dt[0]
         edges = np.concatenate([[t0], t_bin_end])
         impulse = np.concatenate([[0.0], np.cumsum(force_bin * np.diff(edges))])

@@ -2,6 +2,7 @@
 
 import json
 import math
+import os
 import shutil
 import subprocess
 import xml.etree.ElementTree as ET
@@ -106,19 +107,17 @@ def _xvfb():
     return proc, f":{line}"
 
 
+@pytest.mark.skipif(shutil.which("pvpython") is None,
+                    reason="pvpython not installed (Debian: apt-get install paraview)")
+@pytest.mark.skipif(shutil.which("Xvfb") is None and not os.environ.get("DISPLAY"),
+                    reason="Debian's ParaView renders through X: no DISPLAY and no Xvfb "
+                           "(make system-deps installs xvfb with paraview)")
 def test_view_opens_in_pvpython(exported, tmp_path):
-    import os
-
     record, info, out = exported
-    if shutil.which("pvpython") is None:
-        pytest.skip("pvpython not installed (Debian: apt-get install paraview)")
     env = dict(os.environ)
     server = None
     if shutil.which("Xvfb"):
         server, env["DISPLAY"] = _xvfb()
-    elif not env.get("DISPLAY"):
-        # Debian's ParaView renders through X: without a screen it needs Xvfb
-        pytest.skip("no DISPLAY and no Xvfb (make system-deps installs xvfb with paraview)")
     try:
         # Debian's ParaView 5.11 under Xvfb crashed in about 1 run of 4 here, before drawing:
         # "bad X server connection" or a SIGSEGV inside vtkXOpenGLRenderWindow::Render.  Those

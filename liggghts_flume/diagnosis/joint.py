@@ -37,6 +37,7 @@ from scipy.interpolate import RegularGridInterpolator
 from ..errors import FlumeInputError
 from ..scoring import log_force
 from . import features as F
+from .stats import rms  # noqa: F401  (one RMS of log residuals for both rounds)
 
 CHI2_95 = 3.841          # chi^2(1) 95 % quantile: where a profile likelihood "closes"
 GRID_POINTS = 60000      # a joint scan's size: each axis refined between its nodes to fit it
@@ -436,12 +437,6 @@ def _nearest(pts: list[dict], target: dict) -> int:
         if d < bd:
             best, bd = k, d
     return best
-
-
-def rms(x) -> float:
-    x = np.asarray(x, float)
-    x = x[np.isfinite(x)]
-    return float(np.sqrt(np.mean(x * x))) if x.size else math.nan
 
 
 def _bootstrap_indices(data: CellData, n_boot: int, seed: int) -> list[np.ndarray]:
