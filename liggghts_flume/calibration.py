@@ -72,6 +72,68 @@ def _read_cached(path: str, mtime_ns: int, size: int) -> dict:
     return data
 
 
+# What a calibration file is a calibration *of*: the contact law, the rolling-resistance model
+# and the clump resolution its drop and heap tests ran with ([model]; absent = these defaults).
+MODEL_DEFAULTS = {"normal_law": "hooke", "rolling_model": "epsd2", "spheres_per_clump": 12}
+
+
+def calibration_model(path: Path | str | None = None) -> dict:
+    """The file's ``[model]`` table with the defaults filled in, each value checked."""
+    from .contact import NORMAL_LAWS, ROLLING_MODELS
+
+    data = read_calibrated(path)
+    sec = data.get("model", {})
+    unknown = sorted(set(sec) - set(MODEL_DEFAULTS))
+    if unknown:
+        raise ReadError(f"{path or CALIBRATED_PATH}: [model] has unknown keys "
+                        f"{', '.join(unknown)} (allowed: {', '.join(MODEL_DEFAULTS)})")
+    out = {**MODEL_DEFAULTS, **sec}
+    check_choice("normal_law", out["normal_law"], NORMAL_LAWS)
+    check_choice("rolling_model", out["rolling_model"], ROLLING_MODELS)
+    check_int("spheres_per_clump", out["spheres_per_clump"], 1, 200)
+    return out
+
+
+def start_calibration_file(path: Path | str, model: dict) -> Path:
+    """Make ``path`` a calibration of ``model`` (``MODEL_DEFAULTS``' keys): write its
+    ``[model]`` table if the file is new or has none; a file calibrated for another model
+    is an error (a calibration belongs to one law, rolling model and resolution)."""
+    unknown = sorted(set(model) - set(MODEL_DEFAULTS))
+    if unknown:
+        raise FlumeInputError("model", ",".join(unknown), f"keys among {', '.join(MODEL_DEFAULTS)}")
+    want = {**MODEL_DEFAULTS, **model}
+    data = dict(read_calibrated(path))
+    if "model" in data:
+        have = calibration_model(path)
+        if have != want:
+            diff = {k: (have[k], want[k]) for k in want if have[k] != want[k]}
+            raise FlumeInputError("calibration", str(path),
+                                  f"a file of this model (it holds {diff}: (file, asked))")
+        return Path(path)
+    if any(k in data for k in SHAPES) and want != MODEL_DEFAULTS:
+        raise FlumeInputError("calibration", str(path),
+                              "a new file (this one holds a calibration of the default model)")
+    data["model"] = want
+    return write_calibrated(data, path)
+
+
+def _check_plan_model(plan, path) -> None:
+    m = calibration_model(path)
+    if plan.spheres_per_clump != m["spheres_per_clump"]:
+        raise FlumeInputError("spheres_per_clump", plan.spheres_per_clump,
+                              f"{m['spheres_per_clump']}, the resolution of "
+                              f"{path or CALIBRATED_PATH} ([model])")
+
+
+def _model_changes(path) -> dict:
+    m = calibration_model(path)
+    return {"normal_law": m["normal_law"], "rolling_model": m["rolling_model"]}
+
+
+def _source_prefix(path) -> str:
+    return SOURCE_PREFIX if path is None else _rel(str(path))
+
+
 def calibrated_contact(shape: str = "clumps", path: Path | str | None = None, *,
                        parts: tuple[str, ...] = ("drop", "heap")) -> ContactModel:
     """Table 6's ContactModel with the calibrated values of ``shape`` from the file.
@@ -100,10 +162,14 @@ def calibrated_contact(shape: str = "clumps", path: Path | str | None = None, *,
         notes.append(f"heap-test friction {float(h['friction']):.6g}"
                      + (f", rolling friction {float(h['rolling_friction']):.6g}"
                         if float(h["rolling_friction"]) > 0 else ""))
-    if not changes:
-        return ContactModel()
     kept = "" if len(notes) == 2 else "; other values Table 6"
-    return ContactModel(**changes, source=f"{SOURCE_PREFIX} [{shape}]: " + ", ".join(notes) + kept)
+    model = _model_changes(path)
+    if model != {k: MODEL_DEFAULTS[k] for k in model}:
+        notes.insert(0, f"{model['normal_law']} law, {model['rolling_model']} rolling model")
+    if not notes:
+        return ContactModel()
+    return ContactModel(**changes, **model,
+                        source=f"{_source_prefix(path)} [{shape}]: " + ", ".join(notes) + kept)
 
 
 def write_calibrated(data: dict, path: Path | str | None = None) -> Path:
@@ -166,8 +232,10 @@ class DropPlan:
     target_cor: float = TARGET_COR
     tolerance: float = 0.005
     max_refinements: int = 3
+    spheres_per_clump: int = 12            # the clump resolution calibrated
 
     def __post_init__(self):
+        check_int("spheres_per_clump", self.spheres_per_clump, 1, 200)
         if not self.damping_ratios:
             raise FlumeInputError("damping_ratios", self.damping_ratios, "at least one value")
         for s in self.shapes:
@@ -188,7 +256,8 @@ class DropPlan:
 
         base_contacts = base_contacts or {}
         return [DropTest(shape=s, damping_ratio=b, no_tension=m, n_orientations=self.n_orientations,
-                         base_contact=base_contacts.get(s, ContactModel()))
+                         base_contact=base_contacts.get(s, ContactModel()),
+                         spheres_per_clump=self.spheres_per_clump)
                 for s in self.shapes for m in self.modes for b in self.damping_ratios]
 
 
@@ -218,8 +287,10 @@ class HeapPlan:
     target_deg: float = TARGET_REPOSE_DEG
     tolerance_deg: float = 1.0
     max_refinements: int = 3
+    spheres_per_clump: int = 12               # the clump resolution calibrated
 
     def __post_init__(self):
+        check_int("spheres_per_clump", self.spheres_per_clump, 1, 200)
         if not self.frictions or not self.seeds or not self.verify_seeds:
             raise FlumeInputError("frictions/seeds", (self.frictions, self.seeds),
                                   "at least one friction and one seed")
@@ -413,7 +484,8 @@ def calibrate_drop(plan: DropPlan | None = None, *, store_root: Path | str = "ru
 
     from .experiments.drop import DROP_HEIGHT_M, TABLE_4
 
-    plan = plan or DropPlan()
+    plan = plan or DropPlan(spheres_per_clump=calibration_model(path)["spheres_per_clump"])
+    _check_plan_model(plan, path)
     out_dir = Path(out_dir) if out_dir is not None else RESULTS_DIR
     out_dir.mkdir(parents=True, exist_ok=True)
     store_root = str(store_root)
@@ -570,7 +642,8 @@ def calibrate_heap(plan: HeapPlan | None = None, *, store_root: Path | str = "ru
     from .experiments.drop import DropTest
     from .experiments.heap import TABLE_5, HeapTest
 
-    plan = plan or HeapPlan()
+    plan = plan or HeapPlan(spheres_per_clump=calibration_model(path)["spheres_per_clump"])
+    _check_plan_model(plan, path)
     out_dir = Path(out_dir) if out_dir is not None else RESULTS_DIR
     out_dir.mkdir(parents=True, exist_ok=True)
     store_root = str(store_root)
@@ -581,7 +654,8 @@ def calibrate_heap(plan: HeapPlan | None = None, *, store_root: Path | str = "ru
         c = calibrated_contact(s, path, parts=("drop",))
         if plan.timestep_safety is not None:
             c = dataclasses.replace(c, timestep_safety=plan.timestep_safety)
-        base[s] = HeapTest(shape=s, base_contact=c, n_stones=plan.n_stones)
+        base[s] = HeapTest(shape=s, base_contact=c, n_stones=plan.n_stones,
+                           spheres_per_clump=plan.spheres_per_clump)
     frames = []
 
     def run(tests, desc, stages):
@@ -688,8 +762,10 @@ def calibrate_heap(plan: HeapPlan | None = None, *, store_root: Path | str = "ru
         drop_jobs.append((s, DropTest(
             shape=s, damping_ratio=float(d["damping_ratio"]), no_tension=True,
             n_orientations=int(d.get("n_orientations", 10)),
+            spheres_per_clump=plan.spheres_per_clump,
             base_contact=ContactModel(friction=float(rows["friction"].iloc[0]),
-                                      rolling_friction=float(rows["rolling_friction"].iloc[0])))))
+                                      rolling_friction=float(rows["rolling_friction"].iloc[0]),
+                                      **_model_changes(path)))))
     drop_rows = {}
     if drop_jobs:
         got = run_parallel(_drop_point, [(dt, store_root) for _, dt in drop_jobs],

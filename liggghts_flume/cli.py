@@ -22,6 +22,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 from pathlib import Path
@@ -204,12 +205,24 @@ def cmd_campaign(a) -> int:
 def cmd_calibrate(a) -> int:
     from . import calibration as cal
 
-    out, path = Path(a.out), None
+    out, path = Path(a.out), a.calibration
     if a.quick:                              # a smoke test never replaces inputs/calibrated.toml
         out = out / "quick"
         path = out / "calibrated.toml"
+    model = {"normal_law": a.law, "rolling_model": a.rolling_model,
+             "spheres_per_clump": a.spheres_per_clump}
+    if path is not None:
+        cal.start_calibration_file(path, {k: v for k, v in model.items() if v is not None})
+    elif any(v is not None for v in model.values()):
+        raise FlumeInputError("--law/--rolling-model/--spheres-per-clump", model,
+                              "with --calibration FILE (inputs/calibrated.toml is the "
+                              "default model's)")
+    n_clump = cal.calibration_model(path)["spheres_per_clump"]
+    shapes = tuple(a.shapes.split(",")) if a.shapes else cal.SHAPES
     if a.test == "drop":
         plan = cal.DropPlan.quick() if a.quick else cal.DropPlan()
+        plan = dataclasses.replace(plan, shapes=shapes, spheres_per_clump=n_clump,
+                                   modes=(True,) if a.no_tension_only else plan.modes)
         res = cal.calibrate_drop(plan, store_root=a.store, workers=a.workers, out_dir=out,
                                  path=path)
         for shape, s in res["shapes"].items():
@@ -221,6 +234,7 @@ def cmd_calibrate(a) -> int:
                   f"{s['damping_ratio_tension_mode']:.3f}")
     else:
         plan = cal.HeapPlan.quick() if a.quick else cal.HeapPlan()
+        plan = dataclasses.replace(plan, shapes=shapes, spheres_per_clump=n_clump)
         res = cal.calibrate_heap(plan, store_root=a.store, workers=a.workers, out_dir=out,
                                  path=path)
         for shape, s in res["shapes"].items():
@@ -314,6 +328,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--store", default="runs", help="directory of run directories (default runs)")
     p.add_argument("--out", default="results/calibration",
                    help="tables and figures (default results/calibration)")
+    p.add_argument("--calibration", default=None, metavar="FILE",
+                   help="the calibration file to write (default inputs/calibrated.toml); a new "
+                        "file records the model below in its [model] table")
+    p.add_argument("--law", default=None, choices=("hooke", "hertz"),
+                   help="normal contact law of a new calibration file (default hooke)")
+    p.add_argument("--rolling-model", default=None, choices=("epsd2", "epsd3", "cdt"),
+                   help="rolling-resistance model of a new calibration file (default epsd2)")
+    p.add_argument("--spheres-per-clump", type=int, default=None,
+                   help="clump resolution of a new calibration file (default 12)")
+    p.add_argument("--shapes", default=None, help="comma-separated: clumps,spheres (default both)")
+    p.add_argument("--no-tension-only", action="store_true",
+                   help="drop: sweep only the no-tension mode the flume uses (skips the "
+                        "limitForce-off comparison curve)")
     p.set_defaults(func=cmd_calibrate)
 
     p = sub.add_parser("synthesize", help="measured-like data from the pipeline with effects "

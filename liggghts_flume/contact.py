@@ -24,6 +24,25 @@ Table 1 mean stone on a wall at the characteristic velocity).  ``"hertz_equivale
 E* as Hertz's effective modulus Y* = E/(2(1-nu^2)).  Raw peak forces scale roughly with
 sqrt(kn); window-averaged (sensed) peaks and impulses much less.
 
+Normal law (``normal_law``)
+---------------------------
+``"hooke"`` (default, the paper's linear model) or ``"hertz"`` (LIGGGHTS-PUBLIC 3.8
+``src/normal_model_hertz.h``: ``kn = 4/3 Y* sqrt(R* delta)``, damping
+``gamma_n = -2 sqrt(5/6) beta sqrt(2 Y* sqrt(R* delta) m*)`` with ``beta`` from the input
+restitution).  Both take the same Y* from the stiffness mapping: ``hooke``'s kn formula is the
+linear stiffness that gives Hertz's undamped maximum overlap at ``v_c``, so swapping the law
+keeps the reference contact's peak overlap and force at ``v_c`` and changes only how they scale
+with speed (Hertz: peak force ~ v^(6/5), contact time ~ v^(-1/5); hooke: ~ v and constant).
+The restitution input of each law is calibrated by the drop tests on its own
+(``inputs/calibrated-hertz.toml``).
+
+Rolling resistance (``rolling_model``)
+--------------------------------------
+Used when ``rolling_friction > 0``.  ``"epsd2"`` (default; the calibration's), ``"epsd3"``
+(elastic-plastic spring-dashpot of Ai et al. 2011, Powder Technol. 206:269-282:
+``k_r = 2.25 kn mu_r^2 R*^2`` and viscous damping ratio 0.3, their recommended values) or
+``"cdt"`` (constant directional torque, ``mu_r R* Fn`` against the relative rotation).
+
 Known deviation: LIGGGHTS' ``hooke`` fixes kt = kn (or 2/7 kn), so Table 6's kn/ks = 1.5
 cannot be honoured exactly; it is recorded, and kt = kn is used.
 
@@ -43,6 +62,15 @@ from .errors import check_choice, check_positive, check_range
 
 GRAVITY_M_S2 = 9.81
 STIFFNESS_MAPPINGS = ("pfc_deformability", "hertz_equivalent")
+NORMAL_LAWS = ("hooke", "hertz")
+ROLLING_MODELS = ("epsd2", "epsd3", "cdt")
+# epsd3's rolling spring k_r = EPSD3_STIFFNESS kn mu_r^2 R*^2 and its dashpot's damping ratio:
+# the values Ai et al. (2011, Powder Technol. 206:269-282) recommend
+EPSD3_STIFFNESS = 2.25
+EPSD3_DAMPING_RATIO = 0.3
+# Hertz contact time at the fastest impacts: a stone falling the flume's height
+# (1.82 m x sin 60 deg = 1.58 m, Section 2 of the paper) arrives at sqrt(2 g h) = 5.6 m/s
+HERTZ_TIMESTEP_VELOCITY_M_S = 6.0
 
 
 def cor_from_damping_ratio(beta: float) -> float:
@@ -68,6 +96,20 @@ def hooke_kn(youngs_effective_pa: float, radius_eff_m: float, mass_eff_kg: float
         15.0 * mass_eff_kg * char_velocity_m_s ** 2 / (16.0 * s * youngs_effective_pa)) ** 0.2
 
 
+def hertz_contact_time_s(youngs_effective_pa: float, radius_eff_m: float, mass_eff_kg: float,
+                         velocity_m_s: float) -> float:
+    """Undamped Hertz contact duration, 2.868 (m*^2 / (R* Y*^2 v))^(1/5) (Johnson 1985, 11.2)."""
+    return 2.868 * (mass_eff_kg ** 2 / (radius_eff_m * youngs_effective_pa ** 2
+                                         * velocity_m_s)) ** 0.2
+
+
+def pad_youngs_modulus_pa(stone_youngs_pa: float, ratio: float) -> float:
+    """Young's modulus of a surface type whose contact with a stone (same Poisson ratio) has
+    ``ratio`` times the stone-stone effective modulus: 1/Y* = (1-nu^2)(1/E_s + 1/E_p) gives
+    E_p = E_s ratio / (2 - ratio)."""
+    return stone_youngs_pa * ratio / (2.0 - ratio)
+
+
 def pfc_kn_ball_facet(radius_m: float, effective_modulus_pa: float) -> float:
     """PFC linear 'deformability' stiffness of a ball on a facet: kn = pi R^2 E*/R (N/m)."""
     return math.pi * radius_m * effective_modulus_pa
@@ -91,8 +133,13 @@ class ContactModel:
     runout_friction: float | None = None
     runout_restitution: float | None = None
     wall_pad_restitution: float | None = None
+    # The wall pad's compliant cover: the stone-pad effective modulus over the stone-surface
+    # one (1 = the paper: one material everywhere; < 1 a softer pad)
+    wall_pad_modulus_ratio: float = 1.0
     no_tension: bool = True                # PFC M_d = 3 -> LIGGGHTS limitForce on
-    rolling_friction: float = 0.0          # 0 = off (the paper used none); epsd2 when > 0
+    rolling_friction: float = 0.0          # 0 = off (the paper used none)
+    rolling_model: str = "epsd2"           # LIGGGHTS rolling_friction model when > 0
+    normal_law: str = "hooke"              # LIGGGHTS normal model: hooke or hertz
     poisson_ratio: float = 0.25            # assumption: typical rock; only enters Y <-> Y*
     stiffness_mapping: str = "pfc_deformability"
     characteristic_velocity_m_s: float = 3.0  # hooke's v_c: order of the stones' speed at the toe
@@ -121,9 +168,12 @@ class ContactModel:
         for name in ("runout_restitution", "wall_pad_restitution"):
             if getattr(self, name) is not None:
                 check_range(name, getattr(self, name), 0.0, 1.0, lo_open=True)
+        check_range("wall_pad_modulus_ratio", self.wall_pad_modulus_ratio, 0.001, 1.0)
         if not isinstance(self.no_tension, bool):
             raise check_choice("no_tension", self.no_tension, (True, False))
         check_range("rolling_friction", self.rolling_friction, 0.0, 1.0)
+        check_choice("rolling_model", self.rolling_model, ROLLING_MODELS)
+        check_choice("normal_law", self.normal_law, NORMAL_LAWS)
         check_range("poisson_ratio", self.poisson_ratio, 0.0, 0.5, hi_open=True)
         check_choice("stiffness_mapping", self.stiffness_mapping, STIFFNESS_MAPPINGS)
         check_positive("characteristic_velocity_m_s", self.characteristic_velocity_m_s, "m/s")
@@ -199,17 +249,30 @@ class ContactModel:
         """Young's modulus per atom type, so that two equal types combine to Y*."""
         return 2.0 * (1.0 - self.poisson_ratio ** 2) * self.youngs_effective_pa
 
+    def youngs_by_surface(self, kinds: tuple[str, ...] = ("flume",)) -> list[float]:
+        """Young's modulus of each atom type: the stones (type 1), then ``kinds`` in order;
+        the wall pad's is lowered by ``wall_pad_modulus_ratio``."""
+        e = self.youngs_modulus_pa
+        pad = pad_youngs_modulus_pa(e, self.wall_pad_modulus_ratio)
+        return [e] + [pad if k == "wall_pad" else e for k in kinds]
+
     def kn(self, radius_eff_m: float, mass_eff_kg: float) -> float:
         return hooke_kn(self.youngs_effective_pa, radius_eff_m, mass_eff_kg,
                         self.characteristic_velocity_m_s)
 
     def contact_time_s(self, radius_eff_m: float, mass_eff_kg: float) -> float:
-        """Duration of a linear spring-dashpot contact: pi sqrt(m/kn) / sqrt(1 - beta^2)."""
+        """Duration of the shortest contact: a linear spring-dashpot's
+        pi sqrt(m/kn) / sqrt(1 - beta^2) (hooke), or Hertz's at the fastest impacts
+        (``HERTZ_TIMESTEP_VELOCITY_M_S``) with the same damping factor (hertz)."""
         beta = damping_ratio_from_cor(min(self.restitution_input, self.wall_restitution_input,
                                           self.runout_restitution_input,
                                           self.wall_pad_restitution_input))
-        return math.pi * math.sqrt(mass_eff_kg / self.kn(radius_eff_m, mass_eff_kg)) / math.sqrt(
-            1.0 - beta ** 2)
+        if self.normal_law == "hertz":
+            tc = hertz_contact_time_s(self.youngs_effective_pa, radius_eff_m, mass_eff_kg,
+                                      HERTZ_TIMESTEP_VELOCITY_M_S)
+        else:
+            tc = math.pi * math.sqrt(mass_eff_kg / self.kn(radius_eff_m, mass_eff_kg))
+        return tc / math.sqrt(1.0 - beta ** 2)
 
     def timestep_s(self, min_radius_m: float, min_mass_kg: float) -> float:
         """Time step from the shortest contact (two of the lightest bodies, smallest spheres).
@@ -238,6 +301,10 @@ class ContactModel:
             "kn_reference_N_m": self.kn(self.reference_radius_m, self.reference_mass_kg),
             "pfc_kn_reference_N_m": pfc_kn_ball_facet(self.reference_radius_m,
                                                       self.effective_modulus_pa),
+            "normal_law": self.normal_law,
+            "rolling_model": self.rolling_model,
+            "wall_pad_youngs_modulus_pa": pad_youngs_modulus_pa(self.youngs_modulus_pa,
+                                                                self.wall_pad_modulus_ratio),
             "kt_over_kn_used": 1.0,
             "kn_over_ks_paper": self.stiffness_ratio,
         }

@@ -64,7 +64,12 @@ def fmt(x: float) -> str:
 def contact_context(contact, dt: float, surfaces: tuple[str, ...] = ("flume",)) -> dict:
     """The ``materials`` / ``meshes`` macro values of a ContactModel: one material per
     surface kind (atom types 2, 3, ... in ``surfaces`` order)."""
-    return dict(youngs=fmt(contact.youngs_modulus_pa), poisson=fmt(contact.poisson_ratio),
+    from .contact import EPSD3_DAMPING_RATIO, EPSD3_STIFFNESS
+
+    return dict(youngs_types=[fmt(y) for y in contact.youngs_by_surface(surfaces)],
+                poisson=fmt(contact.poisson_ratio), law=contact.normal_law,
+                rolling_model=contact.rolling_model,
+                epsd3_stiffness=fmt(EPSD3_STIFFNESS), epsd3_damping=fmt(EPSD3_DAMPING_RATIO),
                 e=fmt(contact.restitution_input),
                 surfaces=[{"name": s["name"], "e": fmt(s["e"]), "mu": fmt(s["mu"])}
                           for s in contact.surfaces(surfaces)],

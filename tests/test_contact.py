@@ -79,3 +79,40 @@ def test_bad_contact_input_names_the_parameter(field, value):
     with pytest.raises(FlumeInputError) as err:
         ContactModel(**{field: value})
     assert field in str(err.value) and repr(value) in str(err.value)
+
+
+def test_hertz_keeps_the_mapped_modulus_and_resolves_its_shorter_contacts():
+    from liggghts_flume.contact import HERTZ_TIMESTEP_VELOCITY_M_S, hertz_contact_time_s
+
+    hooke, hertz = ContactModel(), ContactModel(normal_law="hertz")
+    assert hertz.youngs_effective_pa == hooke.youngs_effective_pa
+    r, m = 0.01, 0.03
+    # hooke's kn gives Hertz's undamped peak overlap at v_c, so Hertz's contact at v_c lasts
+    # 2.94/pi of hooke's; the time step is taken at the fastest impacts instead
+    t_vc = hertz_contact_time_s(hooke.youngs_effective_pa, r, m, hooke.characteristic_velocity_m_s)
+    t_lin = math.pi * math.sqrt(m / hooke.kn(r, m))
+    assert t_vc / t_lin == pytest.approx(2.868 * (16 / 15) ** 0.4 / math.pi, rel=1e-3)
+    ratio = hertz.contact_time_s(r, m) / hooke.contact_time_s(r, m)
+    expected = t_vc / t_lin * (hooke.characteristic_velocity_m_s
+                               / HERTZ_TIMESTEP_VELOCITY_M_S) ** 0.2
+    assert ratio == pytest.approx(expected, rel=1e-6)
+
+
+def test_a_softer_wall_pad_gets_the_effective_modulus_asked_for():
+    from liggghts_flume.contact import pad_youngs_modulus_pa
+
+    c = ContactModel(wall_pad_modulus_ratio=0.1)
+    e_stone, e_pad = c.youngs_by_surface(("flume", "runout", "wall_pad"))[::3]
+    nu = c.poisson_ratio
+    y_pair = 1.0 / ((1 - nu ** 2) / e_stone + (1 - nu ** 2) / e_pad)
+    assert y_pair == pytest.approx(0.1 * c.youngs_effective_pa, rel=1e-12)
+    assert c.youngs_by_surface(("flume", "runout"))[1:] == [e_stone, e_stone]
+    assert pad_youngs_modulus_pa(5.0, 1.0) == 5.0
+
+
+@pytest.mark.parametrize("field,value", [("normal_law", "hertzian"), ("rolling_model", "epsd"),
+                                         ("wall_pad_modulus_ratio", 0.0),
+                                         ("wall_pad_modulus_ratio", 1.5)])
+def test_bad_model_choices_name_the_field(field, value):
+    with pytest.raises(FlumeInputError, match=field):
+        ContactModel(**{field: value})

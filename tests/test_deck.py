@@ -82,3 +82,21 @@ def test_runout_floor_and_wall_pad_are_materials_of_their_own(tmp_path):
     e = lines["m3"][lines["m3"].index("peratomtypepair") + 2:]
     assert len(mu) == 16 and mu[2] == mu[8] == "0.9" and mu[1] == mu[3] == "0.38"
     assert e[2] == e[8] == "0.1" and e[1] != "0.1"
+
+
+def test_law_rolling_model_and_pad_stiffness_reach_the_deck(tmp_path):
+    """hertz in the pair style and the mesh walls alike; epsd3 with its spring and dashpot;
+    a softer wall pad lowers only atom type 4's Young's modulus."""
+    from liggghts_flume.contact import ContactModel
+
+    c = ContactModel(normal_law="hertz", rolling_friction=0.3, rolling_model="epsd3",
+                     wall_pad_modulus_ratio=0.2)
+    write_flume_inputs(reduced_scenario(contact=c), tmp_path)
+    deck = (tmp_path / "in.liggghts").read_text()
+    assert "pair_style      gran model hertz tangential history rolling_friction epsd3" in deck
+    assert "wall/gran model hertz tangential history rolling_friction epsd3 mesh" in deck
+    assert "rollingStiffness scalar 2.25" in deck
+    assert "coefficientRollingViscousDamping peratomtypepair 4 " + " ".join(["0.3"] * 16) in deck
+    y = next(ln for ln in deck.splitlines() if "youngsModulus" in ln).split()[-4:]
+    assert y[0] == y[1] == y[2] != y[3]
+    assert float(y[3]) == pytest.approx(float(y[0]) * 0.2 / 1.8, rel=1e-9)

@@ -117,3 +117,51 @@ def test_nothing_is_selected_when_the_baseline_is_right(tmp_path):
 def test_two_frame_formations_cannot_be_combined(tmp_path):
     with pytest.raises(FlumeInputError, match="frame formation"):
         joint.Model(("sensor_window", "sensor_scan_rate"))
+
+
+def _with_law_variant(feats, t, meas_path, planted, rng):
+    """Add seed-1 runs of a re-calibrated model choice (contact_law = hertz: other restitution
+    and rolling friction inputs, as its own calibration gives) whose log peaks differ from the
+    baseline's by a per-cell shift, and rewrite the measured cells as that variant."""
+    shift = rng.uniform(-1.5, 1.5, len(_cells()))
+    base = feats[feats["seed"] == 1].copy()
+    cell_index = {(r["cluster"], r["angle_deg"], r["offset_m"], r["location"]): i
+                  for i, r in _cells().iterrows()}
+    idx = base.apply(lambda r: cell_index[(r["cluster"], r["angle_deg"], r["offset_m"],
+                                           r["location"])], axis=1).to_numpy()
+    var = base.assign(run_key=base["run_key"] + "-hertz", normal_law="hertz",
+                      restitution=0.21, rolling_friction=0.25,
+                      peak_N=base["peak_N"].to_numpy() * np.exp(shift[idx]))
+    meas = []
+    for i, r in _cells().iterrows():
+        true = _log_peak(t, i, planted["sensor_window"], 0.0, 345.0) + shift[i]
+        for test in (1, 2, 3):
+            meas.append((r["cluster"], r["angle_deg"], r["offset_m"], r["location"], test,
+                         math.exp(true + rng.normal(0, 0.3))))
+    pd.DataFrame(meas, columns=["cluster", "angle_deg", "offset_m", "location", "test",
+                                "force_N"]).to_csv(meas_path, index=False)
+    return pd.concat([feats, var], ignore_index=True)
+
+
+def test_a_recalibrated_choice_and_a_pad_cause_are_selected_together(tmp_path):
+    """A discrete run cause (its variant runs differ in their calibrated contact inputs too)
+    planted with a pad window: both are selected, the law at its planted category."""
+    seed = random.SystemRandom().randrange(10 ** 6)
+    rng = np.random.default_rng(seed)
+    planted = {"sensor_window": math.exp(random.Random(seed).uniform(math.log(0.03),
+                                                                      math.log(0.3)))}
+    print(f"replay: seed {seed}, planted {planted}, contact_law hertz")
+    cells = _cells()
+    t = _truth(rng, len(cells))
+    feats, _ = _tables(t, cells, {}, rng)
+    path = tmp_path / "measured.csv"
+    feats = _with_law_variant(feats, t, path, planted, rng)
+    mc, s2, _ = measured_cells(path)
+    data = joint.build(mc, feats, s2_lab=s2)
+    assert data.run_axes["contact_law"]["spheres"] == ("hooke", ["hertz"])
+    sel = joint.forward_selection(data, ["sensor_window", "sensor_capacity", "contact_law"],
+                                  seed=seed)
+    chosen = {s["cause"]: s for s in sel["selected"]}
+    assert set(chosen) == {"sensor_window", "contact_law"}, sel["steps"]
+    assert chosen["contact_law"]["estimate"] == "hertz"
+    assert abs(math.log(chosen["sensor_window"]["estimate"] / planted["sensor_window"])) < 0.35

@@ -46,9 +46,16 @@ LOCATION_PAD = {"wall": "wall_pad", "base": "base_pad_wall"}
 # run causes: the contact inputs LIGGGHTS was given (a variant run differs from its shape's
 # baseline in one of them, or in the bed)
 RUN_CAUSE_COLUMNS = ("friction", "wall_friction", "runout_friction", "restitution",
-                     "wall_restitution", "runout_restitution", "rolling_friction")
+                     "wall_restitution", "runout_restitution", "rolling_friction",
+                     "wall_pad_modulus_ratio")
+# model choices that come with a calibration of their own (diagnosis/recalibrated.py): a run
+# that differs from its shape's baseline in one of them is that choice's variant, whatever its
+# re-calibrated contact inputs are.  Value for runs written before the column existed.
+MODEL_COLUMNS = {"normal_law": "hooke", "rolling_model": "epsd2", "spheres_per_clump": 12,
+                 "stiffness_mapping": "pfc_deformability"}
+RUN_CAUSE_DEFAULTS = {"wall_pad_modulus_ratio": 1.0}
 IDENTITY = ("run_key", "cluster", "angle_deg", "offset_m", "shape", "seed", "bed",
-            *RUN_CAUSE_COLUMNS, "timestep_safety", "n_stones", "n_stones_lost")
+            *RUN_CAUSE_COLUMNS, *MODEL_COLUMNS, "timestep_safety", "n_stones", "n_stones_lost")
 
 
 def frame_specs() -> list[tuple[str, float, float]]:
@@ -63,6 +70,7 @@ def run_identity(result) -> dict:
     c = m.get("contact_derived") or {}
     wall_mu = c.get("wall_friction_input", c.get("friction"))
     wall_e = c.get("wall_restitution_input", c.get("restitution_input"))
+    pc = p.get("contact") or {}
     # runs written before the run-out floor was its own material had one surface material:
     # their run-out values are the flume's (the deck gave every mesh type 2)
     return {"run_key": m["key"], "cluster": p["cluster"],
@@ -73,7 +81,12 @@ def run_identity(result) -> dict:
             "runout_friction": _r(c.get("runout_friction_input", wall_mu)),
             "restitution": _r(c.get("restitution_input")), "wall_restitution": _r(wall_e),
             "runout_restitution": _r(c.get("runout_restitution_input", wall_e)),
-            "rolling_friction": _r((p.get("contact") or {}).get("rolling_friction")),
+            "rolling_friction": _r(pc.get("rolling_friction")),
+            "wall_pad_modulus_ratio": _r(pc.get("wall_pad_modulus_ratio", 1.0)),
+            "normal_law": pc.get("normal_law", MODEL_COLUMNS["normal_law"]),
+            "rolling_model": pc.get("rolling_model", MODEL_COLUMNS["rolling_model"]),
+            "spheres_per_clump": int(p.get("spheres_per_clump", 12)),
+            "stiffness_mapping": pc.get("stiffness_mapping", MODEL_COLUMNS["stiffness_mapping"]),
             "timestep_safety": m.get("timestep_safety"),
             "n_stones": m.get("n_stones_inserted"), "n_stones_lost": m.get("n_stones_lost")}
 
@@ -183,9 +196,19 @@ def read_features(path: Path | str) -> pd.DataFrame:
         df = pd.read_csv(path)
     except (OSError, ValueError) as exc:
         raise ReadError(f"{path}: not a features table ({exc})") from None
+    df = with_model_columns(df)
     missing = [c for c in IDENTITY + ("location", "frame", "peak_N") if c not in df.columns]
     if missing:
         raise ReadError(f"{path}: missing columns {missing}")
+    return df
+
+
+def with_model_columns(df: pd.DataFrame) -> pd.DataFrame:
+    """``df`` with the columns added after it was written at their then-only values (a
+    table of runs before the model choices and the pad stiffness were variables)."""
+    df = df.copy()
+    for col, v in {**MODEL_COLUMNS, **RUN_CAUSE_DEFAULTS}.items():
+        df[col] = df[col].fillna(v) if col in df.columns else v
     return df
 
 

@@ -121,12 +121,21 @@ def split_runs(features: pd.DataFrame) -> tuple[pd.DataFrame, dict]:
     """The baseline runs of each shape (perforated bed; every run-cause input at the value
     most of that shape's runs have) and the variants that differ in one input:
     {(input, value): runs}.  Runs that differ in more than one are left out."""
-    runs = features.drop_duplicates("run_key").set_index("run_key")
+    runs = F.with_model_columns(features.drop_duplicates("run_key")).set_index("run_key")
     base_keys, variants = [], {}
     for shape, r in runs.groupby("shape"):
         r = r[r["bed"] == "perforated"]
+        model_mode = {c: node(r[c].mode().iloc[0]) for c in F.MODEL_COLUMNS}
         mode = {c: r[c].round(6).mode().iloc[0] for c in F.RUN_CAUSE_COLUMNS}
         for key, row in r.iterrows():
+            # a re-calibrated model choice: its contact inputs differ too, by calibration
+            mdiff = [c for c in F.MODEL_COLUMNS if node(row[c]) != model_mode[c]]
+            if len(mdiff) == 1:
+                c = mdiff[0]
+                variants.setdefault((shape, c, model_mode[c], node(row[c])), []).append(key)
+                continue
+            if mdiff:
+                continue
             diff = [c for c in F.RUN_CAUSE_COLUMNS
                     if not math.isclose(float(row[c]), float(mode[c]), rel_tol=1e-5)]
             if not diff:
@@ -136,6 +145,13 @@ def split_runs(features: pd.DataFrame) -> tuple[pd.DataFrame, dict]:
                                     []).append(key)
     base = features[features["run_key"].isin(base_keys)]
     return base, {k: features[features["run_key"].isin(v)] for k, v in variants.items()}
+
+
+def node(v):
+    """A run axis' value as a node: a number as float (6 significant digits), else the str."""
+    if isinstance(v, str):
+        return v
+    return float(f"{float(v):.6g}")
 
 
 def _arrays(feats: pd.DataFrame, cells: pd.DataFrame) -> dict:
@@ -185,7 +201,7 @@ def build(measured_cells: pd.DataFrame, features: pd.DataFrame, *, s2_lab: float
             data.mu[(shape, frame, col, v)] = arr
             data.n_runs[(shape, frame, col, v)] = n
         ax = data.run_axes.setdefault(RUN_AXIS_CAUSE.get(col, col), {})
-        bv, vals = ax.get(shape, (float(base_v), []))
+        bv, vals = ax.get(shape, (node(base_v), []))
         ax[shape] = (bv, sorted(set(vals + [v])))
     ss, dof = sum(s for s, _ in seed_var), sum(d for _, d in seed_var)
     data.s2_seed = ss / dof if dof else 0.0
@@ -195,8 +211,15 @@ def build(measured_cells: pd.DataFrame, features: pd.DataFrame, *, s2_lab: float
 # run-cause inputs (features columns) and the causes that vary them
 RUN_AXIS_CAUSE = {"runout_friction": "runout_friction", "runout_restitution": "runout_restitution",
                   "wall_friction": "friction", "wall_restitution": "restitution",
-                  "rolling_friction": "rolling_friction"}
+                  "rolling_friction": "rolling_friction",
+                  "wall_pad_modulus_ratio": "wall_pad_stiffness",
+                  "normal_law": "contact_law", "rolling_model": "rolling_model",
+                  "spheres_per_clump": "clump_resolution",
+                  "stiffness_mapping": "stiffness_mapping"}
 CAUSE_COLUMN = {v: k for k, v in RUN_AXIS_CAUSE.items()}
+# run causes whose values are choices (each with its own calibration): the fits try their
+# values with runs, never a value between two
+DISCRETE_RUN_CAUSES = ("contact_law", "rolling_model", "clump_resolution", "stiffness_mapping")
 
 
 # --- models --------------------------------------------------------------------------
@@ -205,12 +228,23 @@ def is_run_cause(name: str) -> bool:
     return name in CAUSE_COLUMN
 
 
+def is_discrete(name: str) -> bool:
+    """A cause whose values are categories (the shape, a re-calibrated model choice)."""
+    if name in DISCRETE_RUN_CAUSES:
+        return True
+    return not is_run_cause(name) and JOINT_CAUSES[name].categorical
+
+
 def to_x(cause: str, v) -> float:
     """Search coordinate: the log of a sensor parameter, a run cause's value itself."""
+    if cause in DISCRETE_RUN_CAUSES:
+        return node(v)
     return float(v) if is_run_cause(cause) else _x(v)
 
 
 def from_x(cause: str, x: float) -> float:
+    if cause in DISCRETE_RUN_CAUSES:
+        return x
     if is_run_cause(cause):
         return float(f"{x:.4g}")
     return _natural(cause, x)
@@ -251,7 +285,7 @@ class Model:
             if shape not in ax:
                 raise FlumeInputError(cause, shape, "a shape with variant runs of this cause")
             bv, vals = ax[shape]
-            sets.append({round(bv, 6)} | {round(v, 6) for v in vals})
+            sets.append({node(bv)} | {node(v) for v in vals})
         common = set.intersection(*sets)
         if len(common) < 2:
             raise FlumeInputError(cause, sorted(common), "two or more values with runs")
@@ -260,11 +294,13 @@ class Model:
     def points(self, data: CellData) -> list[dict]:
         """Every joint value the fit scans (each axis refined REFINE x between its nodes)."""
         axes = []
-        n_cont = sum(1 for c in self.causes
-                     if is_run_cause(c) or not JOINT_CAUSES[c].categorical)
+        n_cont = sum(1 for c in self.causes if not is_discrete(c))
         # sub-steps between nodes: fine for one or two parameters, coarser for three
         refine = max(4, min(24, int((GRID_POINTS ** (1.0 / max(n_cont, 1))) / 10)))
         for c in self.causes:
+            if c in DISCRETE_RUN_CAUSES:
+                axes.append([(c, v) for v in self.run_nodes(data, c)])
+                continue
             if is_run_cause(c):
                 xs = self.run_nodes(data, c)
             elif JOINT_CAUSES[c].categorical:
@@ -308,6 +344,16 @@ class Model:
                 col = CAUSE_COLUMN[c]
                 bv, _ = data.run_axes[c][shape]
                 nodes = self.run_nodes(data, c)
+                if c in DISCRETE_RUN_CAUSES:
+                    chosen = np.array([pts[k][c] for k in ks], dtype=object)
+                    for v in nodes:
+                        sel = chosen == v
+                        if v == bv or not sel.any():
+                            continue
+                        key = (shape, frame, col, v)
+                        total[sel] += self._sensor(data, key, frame, q[sel]) - base[sel]
+                        n_eff[sel] = np.minimum(n_eff[sel], data.n_runs[key])
+                    continue
                 arrs, ns = [], []
                 for v in nodes:
                     if math.isclose(v, bv, rel_tol=1e-5):
@@ -366,11 +412,11 @@ def summarize(model: Model, pts: list[dict], c2: np.ndarray) -> JointFit:
     w = w / w.sum()
     est, ci, closed = {}, {}, {}
     for c in model.causes:
-        categorical = not is_run_cause(c) and JOINT_CAUSES[c].categorical
+        categorical = is_discrete(c)
         vals = np.array([p[c] for p in pts], dtype=object if categorical else float)
         if categorical:
-            jc = JOINT_CAUSES[c]
-            prof = {v: float(np.min(c2[vals == v])) for v in jc.nodes}
+            nodes = list(dict.fromkeys(p[c] for p in pts))
+            prof = {v: float(np.min(c2[vals == v])) for v in nodes}
             est[c] = min(prof, key=prof.get)
             closed[c] = "categorical"
             continue
@@ -387,8 +433,7 @@ def summarize(model: Model, pts: list[dict], c2: np.ndarray) -> JointFit:
         closed[c] = ("closed" if not (lo_open or hi_open) else
                      "open at both ends" if lo_open and hi_open else
                      "open at the low end" if lo_open else "open at the high end")
-    best = {c: (pts[k][c] if isinstance(pts[k][c], str) else from_x(c, pts[k][c]))
-            for c in model.causes}
+    best = {c: (pts[k][c] if is_discrete(c) else from_x(c, pts[k][c])) for c in model.causes}
     return JointFit(model, est, ci, float(c2[k]), closed, best)
 
 
@@ -401,12 +446,12 @@ def _natural(cause: str, x: float) -> float:
 
 def point_of(fitres: JointFit) -> dict:
     """The scan coordinates of a fit's estimate (continuous: the posterior mean)."""
-    return {c: (v if isinstance(v, str) else to_x(c, v)) for c, v in fitres.estimate.items()}
+    return {c: (v if is_discrete(c) else to_x(c, v)) for c, v in fitres.estimate.items()}
 
 
 def point_of_best(fitres: JointFit) -> dict:
     """The scan coordinates of a fit's best point (its chi^2 minimum)."""
-    return {c: (v if isinstance(v, str) else to_x(c, v)) for c, v in fitres.best_point.items()}
+    return {c: (v if is_discrete(c) else to_x(c, v)) for c, v in fitres.best_point.items()}
 
 
 def held_out(data: CellData, model: Model, *, pts=None, pred=None, cells=None

@@ -55,12 +55,21 @@ def criticize(features: pd.DataFrame, out_dir: Path | str | None = None, *,
     single = []
     names = joint.available_causes(data) if candidates is None else list(candidates)
     for name in names:
-        m = joint.Model((name,))
-        pts = m.points(data)
+        for shape in ("spheres", "clumps"):     # a clumps-only choice is fitted with clumps
+            try:
+                m = joint.Model((name,), shape=shape)
+                pts = m.points(data)
+                break
+            except FlumeInputError as err:
+                why = str(err)
+        else:
+            single.append({"cause": name, "error": why})
+            continue
         pred = m.predict(data, pts)
         f = joint.fit(data, m, pts=pts, pred=pred)
         res, fits = joint.held_out(data, m, pts=pts, pred=pred)
-        single.append({"cause": name, "estimate": f.estimate[name], "ci": f.ci.get(name),
+        single.append({"cause": name, "shape": "both" if name == "shape" else shape,
+                       "estimate": f.estimate[name], "ci": f.ci.get(name),
                        "search": f.closed[name], "chi2": f.chi2_min,
                        "heldout_log_rmse": joint.rms(res), "fold_fits": fits})
     base = joint.Model(())
@@ -85,6 +94,7 @@ def criticize(features: pd.DataFrame, out_dir: Path | str | None = None, *,
             per_shape[shape]["baseline"] = validate(data, (), shape)
         except FlumeInputError as err:          # no runs of that shape (or of its variants)
             per_shape[shape] = {"error": str(err)}
+    variants = variant_effects(data, tuple(c for c in sensor_run if not joint.is_run_cause(c)))
     report = {
         "measured": "Tables 2-3 (inputs/measured)" if measured_path is None else str(measured_path),
         "n_cells": int(data.y.size), "force_floor_N": FORCE_FLOOR_N,
@@ -99,6 +109,7 @@ def criticize(features: pd.DataFrame, out_dir: Path | str | None = None, *,
         "steps": [{k: v for k, v in s.items()} for s in sel["steps"]],
         "selected": sel["selected"],
         "per_shape": per_shape,
+        "recalibrated_variants": variants,
         "sensor_grid": F.describe_grid(),
         "n_runs": int(features["run_key"].nunique()),
         "n_boot": n_boot,
@@ -138,6 +149,41 @@ def validate(data, causes: tuple, shape: str) -> dict:
             "log_rmse_by_location": {loc: joint.rms(res_in[cells["location"] == loc])
                                      for loc in sorted(cells["location"].unique())},
             "fold_fits": fold_fits}
+
+
+UNREACHED_N = 1.5     # a sensed wall peak below this (N): no stone reached the wall
+
+
+def variant_effects(data, pad_causes: tuple = ()) -> list[dict]:
+    """What each re-calibrated model choice (contact law, clump resolution, rolling model)
+    does, per shape: log-RMSE on every cell and on the 30 deg cells, the mean log ratio
+    simulated/measured at 30 deg, and the 30 deg wall cells that no stone reaches -- with the
+    baseline pad, and with ``pad_causes`` refitted at each value."""
+    cells = data.cells
+    at30 = (cells["angle_deg"] == 30.0).to_numpy()
+    wall30 = at30 & (cells["location"] == "wall").to_numpy()
+    out = []
+    for cause in joint.DISCRETE_RUN_CAUSES:
+        for shape, (bv, vals) in sorted(data.run_axes.get(cause, {}).items()):
+            for pad in ((), tuple(pad_causes)):
+                m = joint.Model(pad + (cause,), shape=shape)
+                pts = m.points(data)
+                mu, n = m.predict(data, pts)
+                c2 = np.nansum(joint.chi2_matrix(data, mu, n), axis=1)
+                for v in [bv] + [x for x in vals if x != bv]:
+                    sel = [k for k, p in enumerate(pts) if p[cause] == v]
+                    k = sel[int(np.argmin(c2[sel]))]
+                    res = data.y - mu[k]
+                    out.append({
+                        "cause": cause, "shape": shape, "value": v, "baseline": v == bv,
+                        "pad": list(pad) or "baseline pad",
+                        "pad_estimate": {c: joint.from_x(c, pts[k][c]) for c in pad},
+                        "chi2": float(c2[k]), "log_rmse": joint.rms(res),
+                        "log_rmse_30deg": joint.rms(res[at30]),
+                        "mean_log_ratio_30deg": float(np.mean(-res[at30])),
+                        "wall_30deg_unreached": int(np.sum(np.exp(mu[k][wall30]) < UNREACHED_N)),
+                        "wall_30deg_cells": int(wall30.sum())})
+    return out
 
 
 def heldout_by_shape(report: dict) -> dict:
@@ -191,11 +237,12 @@ def markdown(r: dict) -> str:
              f"single run SD {r['noise_model']['s_seed_log']:.3f} (log force). "
              f"{r['n_runs']} runs; force floor {r['force_floor_N']} N.", "",
              "## Each cause alone", "",
-             "| cause | estimate | 95 % interval | search | chi² | held-out log-RMSE |",
-             "|---|---|---|---|---|---|"]
-    for s in sorted(r["single"], key=lambda s: s["heldout_log_rmse"]):
+             "| cause | stones | estimate | 95 % interval | search | chi² | held-out log-RMSE |",
+             "|---|---|---|---|---|---|---|"]
+    for s in sorted((s for s in r["single"] if "error" not in s),
+                    key=lambda s: s["heldout_log_rmse"]):
         ci = s["ci"]
-        lines.append(f"| {s['cause']} | {_fmt(s['estimate'])} | "
+        lines.append(f"| {s['cause']} | {s.get('shape', 'spheres')} | {_fmt(s['estimate'])} | "
                      f"{'-' if not ci else f'[{_fmt(ci[0])}, {_fmt(ci[1])}]'} | {s['search']} | "
                      f"{s['chi2']:.1f} | {s['heldout_log_rmse']:.3f} |")
     lines += ["", "## Forward selection", "",
@@ -228,6 +275,19 @@ def markdown(r: dict) -> str:
             lines.append(f"| {shape} | {label}: {', '.join(b['causes']) or '-'} | "
                          f"{b['log_rmse']:.3f} | {b['heldout_log_rmse']:.3f} | "
                          f"{b['within_2sd_fraction']:.0%} | {b['paper_cells_log_rmse']:.3f} |")
+    if r.get("recalibrated_variants"):
+        lines += ["", "## Re-calibrated model choices (each value at its own drop/heap "
+                  "calibration)", "",
+                  "| cause | stones | value | pad | log-RMSE | log-RMSE 30° | mean log(sim/lab) "
+                  "30° | 30° walls no stone reaches |", "|---|---|---|---|---|---|---|---|"]
+        for v in r["recalibrated_variants"]:
+            pad = v["pad"] if isinstance(v["pad"], str) else ", ".join(
+                f"{c} {_fmt(e)}" for c, e in v["pad_estimate"].items())
+            lines.append(f"| {v['cause']} | {v['shape']} | {v['value']}"
+                         f"{' (baseline)' if v['baseline'] else ''} | {pad} | "
+                         f"{v['log_rmse']:.3f} | {v['log_rmse_30deg']:.3f} | "
+                         f"{v['mean_log_ratio_30deg']:+.2f} | {v['wall_30deg_unreached']} of "
+                         f"{v['wall_30deg_cells']} |")
     lines += ["", "![selection path](selection_path.png)", "",
               "![measured vs simulated](measured_vs_simulated.png)", ""]
     return "\n".join(lines) + "\n"
