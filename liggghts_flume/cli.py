@@ -343,6 +343,16 @@ def build_parser() -> argparse.ArgumentParser:
                         "limitForce-off comparison curve)")
     p.set_defaults(func=cmd_calibrate)
 
+    p = sub.add_parser("recalibrate", help="model variants with a calibration of their own "
+                                           "(contact law, clump resolution, rolling model): "
+                                           "calibrate, then run the paper's 24 configurations")
+    p.add_argument("names", nargs="*", help="e.g. contact_law=hertz clump_resolution=24 "
+                                            "(default: every variant)")
+    p.add_argument("--calibrate-only", action="store_true", help="calibrate, run no flume")
+    p.add_argument("--store", default="runs")
+    p.add_argument("--workers", type=int, default=None)
+    p.set_defaults(func=cmd_recalibrate)
+
     p = sub.add_parser("synthesize", help="measured-like data from the pipeline with effects "
                                           "planted (for testing the diagnosis)")
     p.add_argument("--effect", action="append", default=[], metavar="NAME=VALUE",
@@ -380,6 +390,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "these values (spheres, seed 1), e.g. runout_friction=0.7,1.0")
     p.add_argument("--from-store", action="store_true",
                    help="with --rerun: only the runs already in the store (run nothing)")
+    p.add_argument("--merge-store", default=None, metavar="STORE",
+                   help="add the features of STORE's finished flume runs that the --features "
+                        "table lacks (e.g. new variant runs), then criticize")
     p.add_argument("--store", default="runs")
     p.add_argument("--workers", type=int, default=None)
     p.add_argument("--bootstrap", type=int, default=2000, help="bootstrap resamples (default 2000)")
@@ -464,12 +477,26 @@ def cmd_criticize(a) -> int:
                       if isinstance(r, Exception)]
             for label, err in failed:
                 print(f"flume: run failed, left out: {label}: {err}", file=sys.stderr)
-        runs = finished_flume_runs(a.store)
+        runs = finished_flume_runs(a.store, paper_only=True)
         if not runs:
             raise ReadError(f"{a.store}: no finished flume runs to read")
         df = F.collect_features(runs, workers=a.workers, cache_dir=Path(a.store) / ".features")
         F.write_features(df, a.features)
         print(f"features of {df['run_key'].nunique()} runs -> {a.features}")
+    elif a.merge_store:
+        import pandas as pd
+
+        from .diagnosis.variants import finished_flume_runs
+
+        df = F.read_features(a.features)
+        new = [r for r in finished_flume_runs(a.merge_store, paper_only=True)
+               if _run_key(r) not in set(df["run_key"])]
+        if new:
+            add = F.collect_features(new, workers=a.workers,
+                                     cache_dir=Path(a.merge_store) / ".features")
+            F.write_features(F.with_model_columns(pd.concat([df, add], ignore_index=True)),
+                             a.features)
+        print(f"features: {len(new)} runs of {a.merge_store} added -> {a.features}")
     df = F.read_features(a.features)
     rep = criticize(df, a.out, measured_path=a.measured, n_boot=a.bootstrap)
     path = " -> ".join(["baseline"] + [s["cause"] for s in rep["selected"]])
@@ -477,6 +504,18 @@ def cmd_criticize(a) -> int:
     print(f"selected: {path}; held-out log-RMSE {rep['selection_path'][0]['heldout_log_rmse']:.3f}"
           f" -> {last['heldout_log_rmse']:.3f}; report: {Path(a.out) / 'report.md'}")
     return 0
+
+
+def cmd_recalibrate(a) -> int:
+    from .diagnosis.recalibrated import main
+
+    argv = list(a.names) + ["--store", a.store] + (["--workers", str(a.workers)]
+                                                   if a.workers else [])
+    return main(argv + (["--calibrate-only"] if a.calibrate_only else []))
+
+
+def _run_key(run_dir: Path) -> str:
+    return json.loads((Path(run_dir) / "manifest.json").read_text())["key"]
 
 
 def cmd_synthesize(a) -> int:

@@ -78,3 +78,27 @@ def arrivals(result) -> dict:
             "kinetic_energy_at_toe_J": ke_toe,
             "wall_impulse_Ns": impulse_Ns(t, result.normal_force("wall_pad")),
             "wall_raw_peak_N": float(result.normal_force("wall_pad").max())}
+
+
+def mechanisms_table(run_dirs) -> "pd.DataFrame":
+    """One row per run: its model (shape, contact law, rolling model, clump resolution, wall
+    pad modulus ratio), configuration, the locked wall load and the arrivals at the wall."""
+    import pandas as pd
+
+    from .run import FlumeRunResult
+
+    rows = []
+    for d in run_dirs:
+        r = FlumeRunResult(d)
+        p, c = r.params, r.params["contact"]
+        rows.append({"run_key": r.manifest["key"], "cluster": p["cluster"], "shape": p["shape"],
+                     "angle_deg": float(p["flume"]["slope_angle_deg"]),
+                     "offset_m": float(p["flume"]["wall_offset_m"]), "seed": int(p["seed"]),
+                     "normal_law": c.get("normal_law", "hooke"),
+                     "rolling_model": c.get("rolling_model", "epsd2"),
+                     "spheres_per_clump": int(p.get("spheres_per_clump", 12)),
+                     "wall_pad_modulus_ratio": float(c.get("wall_pad_modulus_ratio", 1.0)),
+                     "runout_friction": r.manifest["contact_derived"].get(
+                         "runout_friction_input"),
+                     **locked_load(r), **arrivals(r)})
+    return pd.DataFrame(rows)

@@ -6,12 +6,13 @@ cause in how they are read -- times the lab's scatter.  Each planted value is dr
 range (the seed is printed, so a failure can be replayed); only the CSV reaches the criticism,
 which must select the planted causes and estimate them.
 
-A planted *pair* is recovered in tests/test_joint.py (synthetic features, no solver).  On this
-small scenario (9 cells, folds by wall offset) two LIGGGHTS pair tests failed on 2026-12-15 and
-were taken out: run-out friction 0.93 + window 0.059 s (the run-out friction moved no cell:
-held-out 0.1750 with and without it) and rolling friction 0.50 + window 0.087 s (rolling
-friction found, held-out 0.889; the window not).  A scenario whose cells separate a run cause
-from a pad cause is still to be built.
+A planted *pair* is also recovered in tests/test_joint.py (synthetic features, no solver).  On
+the ``small`` scenario (spheres, 9 cells, folds by wall offset) two LIGGGHTS pair tests failed on
+2026-12-15: run-out friction 0.93 + window 0.059 s (the run-out friction moved no cell: rolling
+spheres do not slide, and the x = 0 cells, which no run-out cause reaches, were a whole fold)
+and rolling friction 0.50 + window 0.087 s (rolling friction found, the window not).  The
+``runout`` scenario separates them: clumps, which slide, walls at 0, 0.25 and 0.40 m, folds
+by slope angle.
 """
 
 import math
@@ -104,3 +105,25 @@ def test_a_planted_scan_rate_is_found(store, tmp_path):
     first = rep["selected"][0] if rep["selected"] else None
     assert first is not None and first["cause"] == "sensor_scan_rate", rep["steps"]
     assert abs(math.log(first["estimate"] / rate)) < math.log(2.0), (first, rate)
+
+
+def test_a_planted_runout_friction_and_scan_rate_are_both_found(store, tmp_path):
+    """A run cause and a pad cause at once: the selection keeps both, each near its value."""
+    seed = random.SystemRandom().randrange(10 ** 5)
+    rng = random.Random(seed)
+    planted = {"runout_friction": rng.uniform(0.9, 1.5),
+               "sensor_scan_rate": math.exp(rng.uniform(math.log(3.0), math.log(30.0)))}
+    print(f"replay: seed {seed}, planted {planted}")
+    sc = get_scenario("runout")
+    feats = _features(store, sc, {"runout_friction": [
+        v for v in sc.grid(get_cause("runout_friction")) if v != 0.38]})
+    measured = _measured(store, sc, planted, seed, tmp_path / "m.csv")
+    rep = criticize(feats, tmp_path / "report", measured_path=measured, fold_by=sc.fold_by,
+                    candidates=["sensor_window", "sensor_scan_rate", "sensor_capacity",
+                                "runout_friction"], figures=False)
+    chosen = {s["cause"]: s for s in rep["selected"]}
+    assert set(chosen) == set(planted), rep["steps"]
+    assert abs(math.log(chosen["sensor_scan_rate"]["estimate"]
+                        / planted["sensor_scan_rate"])) < math.log(2.0), (chosen, planted)
+    assert abs(chosen["runout_friction"]["estimate"] - planted["runout_friction"]) < 0.4, \
+        (chosen, planted)

@@ -47,13 +47,15 @@ LOCATION_PAD = {"wall": "wall_pad", "base": "base_pad_wall"}
 # baseline in one of them, or in the bed)
 RUN_CAUSE_COLUMNS = ("friction", "wall_friction", "runout_friction", "restitution",
                      "wall_restitution", "runout_restitution", "rolling_friction",
-                     "wall_pad_modulus_ratio")
+                     "wall_pad_modulus_ratio", "wall_pad_restitution")
 # model choices that come with a calibration of their own (diagnosis/recalibrated.py): a run
 # that differs from its shape's baseline in one of them is that choice's variant, whatever its
 # re-calibrated contact inputs are.  Value for runs written before the column existed.
 MODEL_COLUMNS = {"normal_law": "hooke", "rolling_model": "epsd2", "spheres_per_clump": 12,
                  "stiffness_mapping": "pfc_deformability"}
 RUN_CAUSE_DEFAULTS = {"wall_pad_modulus_ratio": 1.0}
+# a column that, where a table lacks it, equals another (the flume surface's value)
+RUN_CAUSE_FALLBACK = {"wall_pad_restitution": "wall_restitution"}
 IDENTITY = ("run_key", "cluster", "angle_deg", "offset_m", "shape", "seed", "bed",
             *RUN_CAUSE_COLUMNS, *MODEL_COLUMNS, "timestep_safety", "n_stones", "n_stones_lost")
 
@@ -83,6 +85,7 @@ def run_identity(result) -> dict:
             "runout_restitution": _r(c.get("runout_restitution_input", wall_e)),
             "rolling_friction": _r(pc.get("rolling_friction")),
             "wall_pad_modulus_ratio": _r(pc.get("wall_pad_modulus_ratio", 1.0)),
+            "wall_pad_restitution": _r(c.get("wall_pad_restitution_input", wall_e)),
             "normal_law": pc.get("normal_law", MODEL_COLUMNS["normal_law"]),
             "rolling_model": pc.get("rolling_model", MODEL_COLUMNS["rolling_model"]),
             "spheres_per_clump": int(p.get("spheres_per_clump", 12)),
@@ -209,6 +212,9 @@ def with_model_columns(df: pd.DataFrame) -> pd.DataFrame:
     df = df.copy()
     for col, v in {**MODEL_COLUMNS, **RUN_CAUSE_DEFAULTS}.items():
         df[col] = df[col].fillna(v) if col in df.columns else v
+    for col, src in RUN_CAUSE_FALLBACK.items():
+        if src in df.columns:
+            df[col] = df[col].fillna(df[src]) if col in df.columns else df[src]
     return df
 
 

@@ -213,6 +213,7 @@ RUN_AXIS_CAUSE = {"runout_friction": "runout_friction", "runout_restitution": "r
                   "wall_friction": "friction", "wall_restitution": "restitution",
                   "rolling_friction": "rolling_friction",
                   "wall_pad_modulus_ratio": "wall_pad_stiffness",
+                  "wall_pad_restitution": "wall_pad_restitution",
                   "normal_law": "contact_law", "rolling_model": "rolling_model",
                   "spheres_per_clump": "clump_resolution",
                   "stiffness_mapping": "stiffness_mapping"}

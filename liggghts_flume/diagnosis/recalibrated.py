@@ -72,6 +72,11 @@ def recalibrated_scenario(scenario: Scenario, rec: Recalibration) -> Scenario:
         raise FlumeInputError(rec.cause, rec.value,
                               f"a variant calibrated for {', '.join(rec.shapes)}, "
                               f"not {scenario.shape}")
+    if not calibrated(rec):
+        raise FlumeInputError(rec.cause, rec.value,
+                              f"a calibrated variant: {rec.file} lacks its drop and heap "
+                              "calibration (python -m liggghts_flume.diagnosis.recalibrated "
+                              f"{rec.name} --calibrate-only makes it)")
     m = calibration_model(rec.path)
     changes = {"contact": calibrated_contact(scenario.shape, rec.path)}
     if scenario.shape == "clumps":

@@ -66,6 +66,19 @@ def _small() -> DiagnosisScenario:
     return DiagnosisScenario("small", base, configs)
 
 
+def _runout() -> DiagnosisScenario:
+    """The small flume with 10 clumps and walls at 0, 0.25 and 0.40 m, held out by angle:
+    clumps slide on the run-out where spheres roll, so the run-out friction shows at the
+    set-back walls and not at the toe, while a pad cause shows everywhere -- each fold's
+    training cells see both (folds by offset would fit the x = 0 cells, which no run-out
+    cause reaches, and judge the others)."""
+    small = _small()
+    base = small.base.replace(shape="clumps")
+    configs = tuple(("C1", a, o) for a in (30.0, 45.0, 60.0) for o in (0.0, 0.25, 0.40))
+    return DiagnosisScenario("runout", base, configs, fold_by="angle_deg",
+                             grid_points={"runout_friction": (0.2, 0.8, 1.5)})
+
+
 def _paper() -> DiagnosisScenario:
     from ..campaign.grid import ANGLES_DEG, CLUSTERS, OFFSETS_M
 
@@ -83,7 +96,7 @@ def _paper() -> DiagnosisScenario:
                                           "restitution": (0.06,)})
 
 
-SCENARIOS = {"small": _small, "paper": _paper}
+SCENARIOS = {"small": _small, "runout": _runout, "paper": _paper}
 
 
 def get_scenario(name: str) -> DiagnosisScenario:

@@ -17,16 +17,25 @@ from ..scenario import Scenario
 from .causes import get_cause
 
 
-def parse_variants(items: list[str] | None) -> dict[str, list[float]]:
-    """``["runout_friction=0.2,0.7"]`` -> {"runout_friction": [0.2, 0.7]}, each checked."""
-    out: dict[str, list[float]] = {}
+def parse_variants(items: list[str] | None) -> dict[str, list]:
+    """``["runout_friction=0.2,0.7", "contact_law=hertz"]`` -> {"runout_friction": [0.2, 0.7],
+    "contact_law": ["hertz"]}, each checked."""
+    out: dict[str, list] = {}
     for item in items or []:
         if "=" not in item:
             raise FlumeInputError("variant", item, "CAUSE=V1,V2,... e.g. runout_friction=0.7,1.0")
         name, raw = (s.strip() for s in item.split("=", 1))
         c = get_cause(name)
-        if not c.needs_runs or c.kind != "continuous":
-            raise FlumeInputError("variant", name, "a continuous cause that needs runs")
+        if not c.needs_runs or name in ("shape", "bed"):
+            raise FlumeInputError("variant", name, "a cause that needs runs (not shape or bed)")
+        if c.kind == "categorical":
+            cats = {str(v): v for v in c.categories}
+            vals = [v.strip() for v in raw.split(",") if v.strip()]
+            bad = [v for v in vals if v not in cats]
+            if bad or not vals:
+                raise FlumeInputError(name, raw, f"comma-separated values of {', '.join(cats)}")
+            out[name] = [cats[v] for v in vals]
+            continue
         try:
             values = [float(v) for v in raw.split(",") if v.strip()]
         except ValueError:
@@ -39,12 +48,17 @@ def parse_variants(items: list[str] | None) -> dict[str, list[float]]:
 
 def variant_scenarios(variants: dict[str, list[float]], shapes=("spheres",), seeds=(1,)
                       ) -> list[Scenario]:
-    """The grid's 24 configurations at each variant value, for ``shapes`` and ``seeds``."""
+    """The grid's 24 configurations at each variant value, for ``shapes`` and ``seeds``; a
+    re-calibrated choice's value (diagnosis/recalibrated.py) for the shapes it is calibrated
+    for."""
+    from .recalibrated import RECALIBRATIONS
+
     out = []
     for name, values in variants.items():
         cause = get_cause(name)
-        for shape in shapes:
-            for v in values:
+        recal = {r.value: r.shapes for r in RECALIBRATIONS if r.cause == name}
+        for v in values:
+            for shape in recal.get(v, shapes):
                 for c in CLUSTERS:
                     for a in ANGLES_DEG:
                         for o in OFFSETS_M:
@@ -71,9 +85,11 @@ def _run(scenario: Scenario, store_root: str) -> str:
     return str(run_or_retry(scenario, RunStore(store_root)))
 
 
-def finished_flume_runs(store_root: str = "runs") -> list[Path]:
+def finished_flume_runs(store_root: str = "runs", *, paper_only: bool = False) -> list[Path]:
     """Every finished flume run directory of a store (a manifest that says kind flume; a
-    directory without one is unfinished and skipped)."""
+    directory without one is unfinished and skipped).  ``paper_only``: only runs of the
+    paper's set-up (its flume at any angle and offset, whole clusters, the default run
+    control), as the criticism of Tables 2-3 reads them; a reduced test run is left out."""
     root = Path(store_root)
     out = []
     for d in sorted(root.glob("flume-*")):
@@ -81,8 +97,34 @@ def finished_flume_runs(store_root: str = "runs") -> list[Path]:
         if not m.exists():
             continue
         try:
-            if json.loads(m.read_text()).get("kind") == "flume":
-                out.append(d)
+            manifest = json.loads(m.read_text())
         except json.JSONDecodeError:
             raise SolverFailed(f"corrupt manifest in {d}", d) from None
+        if manifest.get("kind") != "flume":
+            continue
+        if paper_only and not is_paper_setup(manifest.get("parameters") or {}):
+            continue
+        out.append(d)
     return out
+
+
+def is_paper_setup(params: dict) -> bool:
+    """A run of the paper's flume (any slope angle, wall offset and bed), whole cluster,
+    default run control."""
+    import dataclasses
+
+    from ..geometry import Flume
+    from ..scenario import RunControl
+
+    from ..runstore import canonical_json
+
+    def plain(obj):                     # tuples as the manifest's JSON lists
+        return json.loads(canonical_json(obj))
+
+    flume = dict(params.get("flume") or {})
+    ref = plain(dataclasses.asdict(Flume()))
+    for k in ("slope_angle_deg", "wall_offset_m", "bed"):
+        flume.pop(k, None)
+        ref.pop(k, None)
+    return (flume == ref and params.get("n_stones") is None
+            and params.get("control") == plain(dataclasses.asdict(RunControl())))

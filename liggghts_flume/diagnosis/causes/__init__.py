@@ -132,7 +132,8 @@ def register(cls):
 
 
 _MODULES = ("shape", "rolling_friction", "friction", "restitution", "bed", "runout_friction",
-            "runout_restitution", "wall_pad_stiffness", "recalibrated_choice", "sensor_window",
+            "runout_restitution", "wall_pad_stiffness", "wall_pad_restitution",
+            "recalibrated_choice", "sensor_window",
             "sensor_capacity")
 for _m in _MODULES:
     importlib.import_module(f"{__name__}.{_m}")
