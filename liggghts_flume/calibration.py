@@ -55,21 +55,9 @@ def read_calibrated(path: Path | str | None = None) -> dict:
 
 @lru_cache(maxsize=8)
 def _read_cached(path: str, mtime_ns: int, size: int) -> dict:
-    try:
-        data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as err:
-        raise ReadError(f"{path}: not valid TOML ({err})") from None
-    for shape in SHAPES:
-        sec = data.get(shape, {})
-        if not isinstance(sec, dict):
-            raise ReadError(f"{path}: [{shape}] is not a table")
-        for part, keys in (("drop", ("restitution", "damping_ratio", "no_tension")),
-                           ("heap", ("friction", "rolling_friction"))):
-            if part in sec:
-                missing = [k for k in keys if k not in sec[part]]
-                if missing:
-                    raise ReadError(f"{path}: [{shape}.{part}] lacks {', '.join(missing)}")
-    return data
+    from .calfile import load          # checked as a whole: file, line and key of a problem
+
+    return load(path)
 
 
 def calibrated_contact(shape: str = "clumps", path: Path | str | None = None, *,

@@ -13,6 +13,7 @@
                      [--truth FILE.json]               measured-like data with effects planted
     flume diagnose --measured FILE.csv --scenario small|paper --out DIR [--causes a,b]
                                                        what is wrong, its cause, the gain
+    flume store check|clean [--store runs] [--verify]  broken runs and stale .tmp-* entries
     flume criticize [--features FILE] [--out DIR] [--rerun [--variant CAUSE=V1,V2 ...]]
                                                        round 2: pad-model and run causes,
                                                        joint fits, forward selection (from the
@@ -23,22 +24,43 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
+import shlex
 import sys
 from pathlib import Path
 
-from .errors import FlumeInputError, ReadError, SolverFailed, SolverNotFound
+from .errors import (FlumeError, FlumeInputError, Interrupted, ReadError, SolverFailed,
+                     SolverNotFound, check_int, check_writable)
 
 
-def _scenario_args(p: argparse.ArgumentParser) -> None:
+class _Parser(argparse.ArgumentParser):
+    """Usage errors as one line (the usage itself is one --help away)."""
+
+    def error(self, message):
+        self.exit(2, f"flume: error: {message} (see {self.prog} --help)\n")
+
+
+def _scenario_args(p: argparse.ArgumentParser, parts=("flume", "stones", "run")) -> None:
+    """The scenario options; a verb gets only the ``parts`` it uses (mesh: the flume's,
+    stones: the cluster's, run: all)."""
     g = p.add_argument_group("scenario (defaults: the paper's C1, 45 deg, wall at the toe)")
-    g.add_argument("--cluster", default="C1", help="Table 1 cluster: C1 or C2 (default C1)")
-    g.add_argument("--shape", default="clumps", help="clumps or spheres (default clumps)")
-    g.add_argument("--angle", type=float, default=45.0, help="slope angle, deg (10-75; default 45)")
-    g.add_argument("--offset", type=float, default=0.0,
-                   help="wall offset from the toe, m (paper: 0, 0.25, 0.40, 0.60; default 0)")
-    g.add_argument("--bed", default="perforated", help="perforated or smooth (default perforated)")
-    g.add_argument("--seed", type=int, default=1, help="random seed of the cluster (default 1)")
-    g.add_argument("--spheres-per-clump", type=int, default=12, help="clump resolution (default 12)")
+    if "stones" in parts:
+        g.add_argument("--cluster", default="C1", help="Table 1 cluster: C1 or C2 (default C1)")
+        g.add_argument("--shape", default="clumps", help="clumps or spheres (default clumps)")
+    if "flume" in parts:
+        g.add_argument("--angle", type=float, default=45.0,
+                       help="slope angle, deg (10-75; default 45)")
+        g.add_argument("--offset", type=float, default=0.0,
+                       help="wall offset from the toe, m (paper: 0, 0.25, 0.40, 0.60; default 0)")
+        g.add_argument("--bed", default="perforated",
+                       help="perforated or smooth (default perforated)")
+    if "stones" in parts:
+        g.add_argument("--seed", type=int, default=1, help="random seed of the cluster (default 1)")
+        g.add_argument("--spheres-per-clump", type=int, default=12,
+                       help="clump resolution (default 12)")
+    if "run" not in parts:
+        return
+    _contact_args(g)
     g.add_argument("--max-time", type=float, default=4.0,
                    help="end time after the door opens, s, unless at rest before (default 4)")
     g.add_argument("--store", default="runs", help="directory of run directories (default runs)")
@@ -49,14 +71,50 @@ def _scenario_args(p: argparse.ArgumentParser) -> None:
                    help="also write the ParaView time series (RUN_DIR/paraview)")
 
 
+def _contact_args(g) -> None:
+    g.add_argument("--contact", choices=("calibrated", "table6"), default="calibrated",
+                   help="calibrated: the drop/heap calibration of the shape (an error if there is "
+                        "none); table6: the paper's Table 6 values, uncalibrated")
+    g.add_argument("--calibration", default=None, metavar="FILE",
+                   help="the calibration file (default inputs/calibrated.toml)")
+    g.add_argument("--verify", action="store_true",
+                   help="re-hash every file of a finished run before reusing it (default: the "
+                        "hash only where a file's size or mtime changed)")
+
+
+def _contact_for(a, shape: str):
+    """The ContactModel the options ask for, or None for the default (inputs/calibrated.toml,
+    which the Scenario checks itself)."""
+    from .contact import ContactModel
+
+    choice, path = getattr(a, "contact", "calibrated"), getattr(a, "calibration", None)
+    if choice == "table6":
+        if path is not None:
+            raise FlumeInputError("--calibration", path, "not with --contact table6")
+        return ContactModel()
+    if path is None:
+        return None
+    from .calfile import require
+    from .calibration import calibrated_contact, read_calibrated
+
+    if not Path(path).is_file():
+        raise FlumeInputError("--calibration", path, "an existing calibration file (TOML, as "
+                              "inputs/calibrated.toml)")
+    require(read_calibrated(path), shape, path)
+    return calibrated_contact(shape, path)
+
+
 def _scenario(a):
     from .geometry import Flume
     from .scenario import RunControl, Scenario
 
     flume = Flume(slope_angle_deg=a.angle, wall_offset_m=a.offset, bed=a.bed)
+    # min_time_s (1 s) may not exceed the end time: --max-time 0.5 lowers it too
+    control = RunControl(max_time_s=a.max_time,
+                         min_time_s=min(RunControl.min_time_s, a.max_time))
     return Scenario(flume=flume, cluster=a.cluster, shape=a.shape, seed=a.seed,
-                    spheres_per_clump=a.spheres_per_clump,
-                    control=RunControl(max_time_s=a.max_time))
+                    spheres_per_clump=a.spheres_per_clump, control=control,
+                    contact=_contact_for(a, a.shape))
 
 
 def cmd_mesh(a) -> int:
@@ -74,8 +132,11 @@ def cmd_mesh(a) -> int:
 
 
 def cmd_stones(a) -> int:
+    from .errors import check_choice
     from .rocks import build_cluster
+    from .scenario import SHAPES
 
+    check_choice("shape", a.shape, SHAPES)
     cluster = build_cluster(a.cluster, a.shape, seed=a.seed, spheres_per_clump=a.spheres_per_clump)
     print(cluster.templates_table().to_string(index=False))
     print()
@@ -90,7 +151,7 @@ def cmd_run(a) -> int:
 
     model = load_model(a.model)
     scenario = model.apply(_scenario(a))
-    record = run_flume(scenario, store=RunStore(a.store))
+    record = run_flume(scenario, store=RunStore(a.store, verify=getattr(a, "verify", False)))
     print(f"run directory: {record.path} (model: {model.label()})")
     rc = _report(record.path, Path(a.out) if a.out else record.path / "report", model)
     if getattr(a, "export", False):
@@ -100,7 +161,9 @@ def cmd_run(a) -> int:
 
 def cmd_plot(a) -> int:
     from .models import load_model
+    from .runstore import read_record
 
+    read_record(a.run_dir)                  # a damaged or unfinished run is never read
     return _report(Path(a.run_dir), Path(a.out) if a.out else Path(a.run_dir) / "report",
                    load_model(a.model))
 
@@ -108,6 +171,7 @@ def cmd_plot(a) -> int:
 def cmd_demo(a) -> int:
     a.cluster, a.shape, a.angle, a.offset, a.bed = "C1", "clumps", 45.0, 0.0, "perforated"
     a.seed, a.spheres_per_clump, a.max_time = 1, 12, 4.0
+    a.contact, a.calibration, a.verify, a.export = "calibrated", None, False, False
     print("demo: C1 (53 stones, 8 kg), 45 deg, wall at the toe, clumps, perforated bed")
     return cmd_run(a)
 
@@ -160,14 +224,30 @@ def cmd_campaign(a) -> int:
     from .campaign import (CampaignFailed, DaskExecutor, LocalPool, paper_grid, run_campaign,
                            small_grid)
 
+    from .campaign.execute import check_scheduler
+    from .contact import ContactModel
+    from .runstore import RunStore
+
     if a.scheduler and a.workers is not None:
         raise FlumeInputError("--workers", a.workers, "not with --scheduler (the cluster has its own)")
+    if a.scheduler:
+        check_scheduler(a.scheduler, name="--scheduler")
     from .models import load_model
 
     model = load_model(a.model)
     if a.from_runs:
         return _campaign_from_runs(a, model)
-    scenarios = small_grid(seeds=a.seeds or 2) if a.small else paper_grid(seeds=a.seeds or 3)
+    seeds = a.seeds if a.seeds is not None else (2 if a.small else 3)
+    if a.contact == "calibrated" and a.calibration is None:
+        base = None                          # each shape's default calibration
+    else:
+        from .scenario import Scenario
+
+        base = Scenario(contact=ContactModel())
+    scenarios = small_grid(seeds=seeds, base=base) if a.small else paper_grid(seeds=seeds,
+                                                                             base=base)
+    if a.calibration is not None:
+        scenarios = [s.replace(contact=_contact_for(a, s.shape)) for s in scenarios]
     scenarios = [model.apply(s) for s in scenarios]
     executor = DaskExecutor(a.scheduler) if a.scheduler else LocalPool(a.workers)
     name = "small" if a.small else "paper"
@@ -178,7 +258,8 @@ def cmd_campaign(a) -> int:
         extra = {"model": model.label(), "model_source": model.source,
                  "pad_model": model.pad.describe(), "model_contact": model.contact}
         extra.update(_heldout_metrics(model))
-        result = run_campaign(scenarios, out=a.out, store=a.store, executor=executor,
+        result = run_campaign(scenarios, out=a.out, store=RunStore(a.store, verify=a.verify),
+                              executor=executor,
                               grid_name=name, pad=model.pad, extra_metrics=extra)
         print(f"{result.n_computed} run(s) computed, {result.n_reused} reused, "
               f"{result.wallclock_s:.0f} s; tables: "
@@ -239,7 +320,11 @@ def _report(run_dir: Path, out: Path, model=None) -> int:
     summary = flume_report(run_dir, out, pad=None if model is None else model.pad,
                            model_label="baseline" if model is None else model.label())
     meas = ""
-    if summary["measured_mean_N"] is not None:
+    n_stones = json.loads((Path(run_dir) / "manifest.json").read_text())["parameters"].get(
+        "n_stones")
+    if n_stones is not None:       # a reduced cluster: the lab's value is of the full one
+        meas = f"   (a reduced cluster of {n_stones} stones: no lab value to compare)"
+    elif summary["measured_mean_N"] is not None:
         meas = (f"   measured {summary['measured_mean_N']:.1f} ± {summary['measured_sd_N']:.1f} N "
                 f"(Table 2, 3 tests)")
     print(f"impact force on the wall (sensed): {summary['impact_force_N']:.1f} N{meas}")
@@ -251,36 +336,37 @@ def _report(run_dir: Path, out: Path, model=None) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="flume", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = _Parser(prog="flume", description=__doc__,
+                     formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True)
 
+    # outputs={option: "dir" | "file"}: paths main() checks are writable before anything runs
     p = sub.add_parser("mesh", help="write the STL files of one flume")
-    _scenario_args(p)
+    _scenario_args(p, ("flume",))
     p.add_argument("--out", default="meshes", help="parent directory (default meshes)")
-    p.set_defaults(func=cmd_mesh)
+    p.set_defaults(func=cmd_mesh, outputs={"out": "dir"})
 
     p = sub.add_parser("stones", help="print a cluster's templates and gradation")
-    _scenario_args(p)
+    _scenario_args(p, ("stones",))
     p.set_defaults(func=cmd_stones)
 
     p = sub.add_parser("run", help="run one flume case (reuses a finished run)")
     _scenario_args(p)
     p.add_argument("--out", default=None, help="report directory (default RUN_DIR/report)")
-    p.set_defaults(func=cmd_run)
+    p.set_defaults(func=cmd_run, outputs={"store": "dir", "out": "dir"})
 
     p = sub.add_parser("plot", help="summary and figures of a finished run")
     p.add_argument("run_dir")
     p.add_argument("--model", default="baseline", help="the pads that read the run (a model)")
     p.add_argument("--out", default=None, help="report directory (default RUN_DIR/report)")
-    p.set_defaults(func=cmd_plot)
+    p.set_defaults(func=cmd_plot, outputs={"out": "dir"})
 
     p = sub.add_parser("demo", help="the default case end to end")
     p.add_argument("--out", default="results/demo")
     p.add_argument("--store", default="runs")
     p.add_argument("--model", default="baseline",
                    help="baseline or an adopted model (inputs/models/NAME.toml or a file)")
-    p.set_defaults(func=cmd_demo)
+    p.set_defaults(func=cmd_demo, outputs={"store": "dir", "out": "dir"})
 
     p = sub.add_parser("campaign", help="the paper's grid of runs (resumable), tables and figures")
     p.add_argument("--small", action="store_true",
@@ -301,7 +387,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--from-runs", default=None,
                    help="a campaign's runs.csv: read those finished runs with --model's pads "
                         "instead of running (only for a model without contact changes)")
-    p.set_defaults(func=cmd_campaign)
+    _contact_args(p)
+    p.set_defaults(func=cmd_campaign, outputs={"store": "dir", "out": "dir"},
+                   counts=("seeds", "workers"))
 
     p = sub.add_parser("calibrate", help="drop or heap test calibration (Tables 4, 5) -> "
                                          "inputs/calibrated.toml")
@@ -314,7 +402,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--store", default="runs", help="directory of run directories (default runs)")
     p.add_argument("--out", default="results/calibration",
                    help="tables and figures (default results/calibration)")
-    p.set_defaults(func=cmd_calibrate)
+    p.set_defaults(func=cmd_calibrate, outputs={"store": "dir", "out": "dir"}, counts=("workers",))
 
     p = sub.add_parser("synthesize", help="measured-like data from the pipeline with effects "
                                           "planted (for testing the diagnosis)")
@@ -326,18 +414,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--truth", default=None, help="JSON with the planted effects")
     p.add_argument("--workers", type=int, default=None)
     p.add_argument("--store", default="runs")
-    p.set_defaults(func=cmd_synthesize)
+    p.set_defaults(func=cmd_synthesize, outputs={"store": "dir", "out": "file", "truth": "file"},
+                   counts=("workers",))
 
     p = sub.add_parser("diagnose", help="what the simulation gets wrong, the cause, the gain")
     p.add_argument("--measured", default=None, help="CSV: cluster, angle_deg, offset_m, "
                    "location, test, force_N (as inputs/measured/*.csv); default: the paper's "
-                   "Tables 2-3")
+                   "Tables 2-3 (with --scenario paper only)")
     p.add_argument("--scenario", default="small", help="small (reduced flume) or paper")
     p.add_argument("--out", required=True, help="report directory (report.md, report.json)")
     p.add_argument("--causes", default=None, help="comma-separated subset of the registry")
     p.add_argument("--workers", type=int, default=None)
     p.add_argument("--store", default="runs")
-    p.set_defaults(func=cmd_diagnose)
+    p.set_defaults(func=cmd_diagnose, outputs={"store": "dir", "out": "dir"}, counts=("workers",))
 
     p = sub.add_parser("criticize", help="model criticism round 2: every cause alone, then a "
                        "forward selection of up to three, held out by cluster")
@@ -356,7 +445,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--store", default="runs")
     p.add_argument("--workers", type=int, default=None)
     p.add_argument("--bootstrap", type=int, default=2000, help="bootstrap resamples (default 2000)")
-    p.set_defaults(func=cmd_criticize)
+    p.set_defaults(func=cmd_criticize, outputs={"store": "dir", "out": "dir"},
+                   counts=("workers", "bootstrap"))
 
     p = sub.add_parser("export", help="a finished run as a ParaView time series "
                        "(stones.pvd, meshes.pvd, pads.pvd, view.py)")
@@ -364,7 +454,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default=None, help="directory (default RUN_DIR/paraview)")
     p.add_argument("--every", type=int, default=1, help="every Nth particle frame (default 1)")
     p.add_argument("--model", default="baseline", help="the pad model of the pressures")
-    p.set_defaults(func=cmd_export)
+    p.set_defaults(func=cmd_export, outputs={"out": "dir"}, counts=("every",))
 
     p = sub.add_parser("adopt", help="write a criticism's selected causes as a named model "
                        "(inputs/models/NAME.toml) with their provenance")
@@ -372,7 +462,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--name", default="extended-v1")
     p.add_argument("--version", type=int, default=1)
     p.add_argument("--out", default=None, help="file (default inputs/models/NAME.toml)")
-    p.set_defaults(func=cmd_adopt)
+    p.set_defaults(func=cmd_adopt, outputs={"out": "file"})
+
+    p = sub.add_parser("store", help="list (check) or remove (clean) broken runs and stale "
+                       ".tmp-* entries of a run store")
+    p.add_argument("action", choices=("check", "clean"))
+    p.add_argument("--store", default="runs", help="the run store (default runs)")
+    p.add_argument("--verify", action="store_true",
+                   help="re-hash every file (default: where size or mtime changed)")
+    p.set_defaults(func=cmd_store)
     return parser
 
 
@@ -391,9 +489,10 @@ def _export(run_dir, out, every, model) -> None:
 def cmd_export(a) -> int:
     from .models import load_model
 
+    from .runstore import read_record
+
     run_dir = Path(a.run_dir)
-    if not (run_dir / "manifest.json").exists():
-        raise FlumeInputError("RUN_DIR", str(run_dir), "a finished flume run directory")
+    read_record(run_dir)                    # a damaged or unfinished run is never read
     _export(run_dir, a.out, a.every, load_model(a.model))
     return 0
 
@@ -454,7 +553,9 @@ def cmd_criticize(a) -> int:
 
 def cmd_synthesize(a) -> int:
     from .diagnosis import parse_effects, synthesize
+    from .diagnosis.scenarios import get_scenario
 
+    get_scenario(a.scenario)
     effects = parse_effects(a.effect)
     df = synthesize(effects, a.scenario, seed=a.seed, out=a.out, truth=a.truth,
                     store_root=a.store, workers=a.workers)
@@ -465,8 +566,21 @@ def cmd_synthesize(a) -> int:
 
 def cmd_diagnose(a) -> int:
     from .diagnosis import diagnose
+    from .diagnosis.diagnose import read_measured
+    from .diagnosis.scenarios import get_scenario
 
+    sc = get_scenario(a.scenario)
+    if a.measured is None and a.scenario != "paper":
+        raise FlumeInputError("--measured", None, f"a measured CSV: the default (the paper's "
+                              f"Tables 2-3) has only cells of --scenario paper, not of "
+                              f"{a.scenario!r} (flume synthesize makes one)")
+    read_measured(a.measured, sc)          # the whole file checked before any run
     causes = [c.strip() for c in a.causes.split(",")] if a.causes else None
+    if causes:
+        from .diagnosis.causes import get_cause
+
+        for c in causes:
+            get_cause(c)
     rep = diagnose(a.measured, a.scenario, out_dir=a.out, causes=causes, store_root=a.store,
                    workers=a.workers)
     g = rep["gain"] or {}
@@ -479,16 +593,89 @@ def cmd_diagnose(a) -> int:
     return 0
 
 
+def cmd_store(a) -> int:
+    from .runstore import clean, scan
+
+    root = Path(a.store)
+    if not root.is_dir():
+        raise FlumeInputError("--store", a.store, "an existing run store directory")
+    entries = scan(root, verify=a.verify)
+    bad = [e for e in entries if e.status != "ok"]
+    for e in bad:
+        print(f"{e.status:10s} {e.name}  {e.detail}")
+    counts = {}
+    for e in entries:
+        counts[e.status] = counts.get(e.status, 0) + 1
+    summary = ", ".join(f"{n} {k}" for k, n in sorted(counts.items())) or "empty"
+    if a.action == "clean":
+        removed = clean(root, entries)
+        print(f"{root}: {summary}; removed {len(removed)} (runs in progress and finished runs "
+              "are kept)")
+        return 0
+    n_removable = sum(e.removable for e in entries)
+    print(f"{root}: {summary}" + (f"; flume store clean removes {n_removable}" if n_removable
+                                  else ""))
+    return 1 if n_removable else 0
+
+
+def _check_args(a) -> None:
+    """Counts are >= 1 and output paths writable: checked before anything runs or is made."""
+    for name in getattr(a, "counts", ()):
+        value = getattr(a, name, None)
+        if value is not None:
+            check_int(f"--{name}", value, 1, None)
+    for name, kind in getattr(a, "outputs", {}).items():
+        value = getattr(a, name, None)
+        if value is not None:
+            check_writable(f"--{name}", value, kind)
+
+
+class _StderrHandler(logging.Handler):
+    """Warnings of the library (a damaged run set aside) as 'flume: warning: ...' lines;
+    sys.stderr is looked up when written (tests redirect it)."""
+
+    def emit(self, record):
+        print(f"flume: warning: {record.getMessage()}", file=sys.stderr)
+
+
+def _setup_logging() -> None:
+    log = logging.getLogger("liggghts_flume")
+    if not any(isinstance(h, _StderrHandler) for h in log.handlers):
+        log.addHandler(_StderrHandler(logging.WARNING))
+        log.propagate = False
+
+
 def main(argv: list[str] | None = None) -> int:
+    """The one top-level handler: a project error -> its message, exit 2; a LIGGGHTS failure
+    -> its error line and run directory, exit 3; SIGINT/SIGTERM -> how to resume, exit
+    130/143; anything else is a bug and keeps its traceback."""
+    from .interrupts import EXIT_CODES, handle_signals
+
     args = build_parser().parse_args(argv)
+    _setup_logging()
     try:
-        return args.func(args)
-    except (FlumeInputError, ReadError) as err:
+        with handle_signals():
+            _check_args(args)
+            return args.func(args)
+    except Interrupted as err:
+        done = ""
+        if getattr(err, "total", None) is not None:
+            done = f" {err.finished} of {err.total} runs finished and are kept;"
+        command = shlex.join(["flume", *(sys.argv[1:] if argv is None else argv)])
+        print(f"flume: interrupted by {err.signal_name}:{done} the run(s) in progress were "
+              f"stopped; to resume, run again: {command}", file=sys.stderr)
+        return EXIT_CODES.get(err.signum, 130)
+    except SolverFailed as err:
+        line = err.error_line or str(err).splitlines()[0]
+        where = f" (run directory: {err.run_dir})" if err.run_dir is not None else ""
+        print(f"flume: LIGGGHTS failed: {line}{where}", file=sys.stderr)
+        return 3
+    except SolverNotFound as err:
+        print(f"flume: {err}", file=sys.stderr)
+        return 3
+    except FlumeError as err:
         print(f"flume: error: {err}", file=sys.stderr)
         return 2
-    except (SolverNotFound, SolverFailed) as err:
-        print(f"flume: LIGGGHTS failed: {err}", file=sys.stderr)
-        return 3
 
 
 if __name__ == "__main__":

@@ -10,7 +10,12 @@ import math
 from pathlib import Path
 
 
-class FlumeInputError(ValueError):
+class FlumeError(Exception):
+    """Base of every error the project raises on purpose (bad input, unreadable file, failed
+    solver run).  The CLI prints its message as one line; any other exception is a bug."""
+
+
+class FlumeInputError(FlumeError, ValueError):
     """A parameter is out of its allowed range or malformed.
 
     The message names the parameter, the value given and what is allowed.
@@ -23,15 +28,35 @@ class FlumeInputError(ValueError):
         super().__init__(f"{parameter}={value!r} is not allowed: {allowed}")
 
 
-class ReadError(ValueError):
+class ReadError(FlumeError, ValueError):
     """An output or data file could not be parsed."""
 
 
-class SolverNotFound(RuntimeError):
+class DamagedRun(ReadError):
+    """A run directory's files no longer match its manifest (or it has none): never read."""
+
+    def __init__(self, run_dir: Path, problem: str):
+        self.run_dir, self.problem = Path(run_dir), problem
+        super().__init__(f"{run_dir}: {problem}")
+
+
+class SolverNotFound(FlumeError, RuntimeError):
     """The LIGGGHTS binary is missing."""
 
 
-class SolverFailed(RuntimeError):
+class Interrupted(KeyboardInterrupt):
+    """SIGINT or SIGTERM: stop, kill the LIGGGHTS processes, keep what finished.  A
+    KeyboardInterrupt, so that no ``except Exception`` on the way swallows it."""
+
+    def __init__(self, signum: int):
+        import signal
+
+        self.signum = signum
+        self.signal_name = signal.Signals(signum).name
+        super().__init__(self.signal_name)
+
+
+class SolverFailed(FlumeError, RuntimeError):
     """A LIGGGHTS run failed; carries the error line and the run directory."""
 
     def __init__(self, message: str, run_dir: Path | None = None, error_line: str | None = None,
@@ -88,6 +113,29 @@ def check_choice(name: str, value, choices) -> object:
     if value not in choices:
         raise FlumeInputError(name, value, "one of " + ", ".join(repr(c) for c in choices))
     return value
+
+
+def check_writable(name: str, path, kind: str = "dir") -> Path:
+    """``path`` if a directory (``kind="dir"``) or a file (``"file"``) can be made or written
+    there: its nearest existing ancestor is a writable directory.  Nothing is created."""
+    import os
+
+    p = Path(path).absolute()
+    what = "a writable directory" if kind == "dir" else "a writable file path"
+    if p.exists():
+        if (kind == "dir") != p.is_dir():
+            raise FlumeInputError(name, str(path), f"{what} ({p} is a "
+                                  f"{'directory' if p.is_dir() else 'file'})")
+        target = p if kind == "dir" else p.parent
+    else:
+        target = p.parent
+        while not target.exists():
+            target = target.parent
+        if not target.is_dir():
+            raise FlumeInputError(name, str(path), f"{what} ({target} is a file)")
+    if not os.access(target, os.W_OK | os.X_OK):
+        raise FlumeInputError(name, str(path), f"{what} ({target} is not writable)")
+    return p
 
 
 def _span(lo, hi, lo_open, hi_open, unit) -> str:

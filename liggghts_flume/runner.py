@@ -4,23 +4,31 @@ Failures are raised, never returned: a missing binary (:class:`SolverNotFound`, 
 install command), a non-zero exit or an ``ERROR`` line (:class:`SolverFailed`, carrying the
 LIGGGHTS error line, the run directory and the log tail), lost atoms (:class:`StonesLost`)
 and a timeout.
+
+LIGGGHTS runs in a process group of its own, so that stopping it stops everything it started
+(an ``mpirun`` launcher's ranks too): on a timeout, an interrupt (SIGINT, SIGTERM raised as
+:class:`Interrupted`) or any other exception while it runs, the whole group is killed before
+the exception goes on.  On Linux it is also killed if the Python process that started it dies
+without a chance to clean up (SIGKILL): nothing keeps running unowned.
 """
 
 from __future__ import annotations
 
+import ctypes
 import os
 import re
 import shutil
+import signal
 import subprocess
+import sys
 import threading
 import time
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
 
-from tqdm.auto import tqdm
-
 from .errors import SolverFailed, SolverNotFound, StonesLost, check_positive
+from .progress import progress_bar
 
 INSTALL_HINT = "install it with: sudo apt-get install -y liggghts (Debian/Ubuntu), or set LIGGGHTS_BINARY"
 _VERSION_RE = re.compile(r"LIGGGHTS \(Version ([^,)]+)")
@@ -74,10 +82,53 @@ def _thermo_headers(name: str) -> tuple[str, ...]:
     return tuple(dict.fromkeys((name, bare, bare[:8])))
 
 
+def _die_with_parent_hook():
+    """A preexec_fn: the child gets SIGKILL when the thread that started it dies (Linux
+    prctl PR_SET_PDEATHSIG), so a killed worker leaves no LIGGGHTS behind.  None elsewhere.
+    The libc function is looked up here, in the parent: the child only calls it."""
+    if not sys.platform.startswith("linux"):
+        return None
+    try:
+        prctl = ctypes.CDLL(None, use_errno=True).prctl
+    except (OSError, AttributeError):
+        return None
+    pr_set_pdeathsig, sigkill = 1, int(signal.SIGKILL)
+
+    def hook():
+        prctl(pr_set_pdeathsig, sigkill, 0, 0, 0)
+    return hook
+
+
+_PREEXEC = _die_with_parent_hook()
+
+
+def kill_group(proc: subprocess.Popen, grace_s: float = 3.0) -> None:
+    """Stop ``proc``'s process group: SIGTERM, then SIGKILL after ``grace_s``; reap it."""
+    for sig, wait_s in ((signal.SIGTERM, grace_s), (signal.SIGKILL, 10.0)):
+        try:
+            os.killpg(proc.pid, sig)
+        except (ProcessLookupError, PermissionError):
+            break
+        try:
+            proc.wait(timeout=wait_s)
+            break
+        except subprocess.TimeoutExpired:
+            continue
+    # the group may outlive its leader (an mpirun's ranks): make sure it is gone
+    try:
+        os.killpg(proc.pid, signal.SIGKILL)
+    except (ProcessLookupError, PermissionError):
+        pass
+    try:
+        proc.wait(timeout=10)
+    except subprocess.TimeoutExpired:
+        pass
+
+
 class _ProgressReader(threading.Thread):
     """Reads LIGGGHTS' screen output, keeps it, and moves a progress bar by simulated time."""
 
-    def __init__(self, stream, bar: tqdm | None, time_columns: dict[str, float]):
+    def __init__(self, stream, bar, time_columns: dict[str, float]):
         super().__init__(daemon=True)
         self.stream, self.bar, self.time_columns = stream, bar, time_columns
         self.lines: list[str] = []
@@ -118,25 +169,31 @@ def execute(run_dir: Path, deck: str = "in.liggghts", *, profile: Profile | None
     cmd = profile.command(deck, "log.liggghts")
     bar = None
     if progress_total_s:
-        bar = tqdm(total=progress_total_s, unit="s sim", desc=description, leave=True,
-                   bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.2f}/{total:.2f} s simulated "
-                              "[{elapsed}<{remaining}]")
+        bar = progress_bar(progress_total_s, description, "s simulated",
+                           "{desc}: {percentage:3.0f}%|{bar}| {n:.2f}/{total:.2f} s simulated "
+                           "[{elapsed}<{remaining}]", fmt_n=lambda v: f"{v:.2f}")
     start = time.monotonic()
     proc = subprocess.Popen(cmd, cwd=run_dir, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                            text=True, bufsize=1, errors="replace")   # LIGGGHTS may print
-    # a stray non-UTF-8 byte (seen: 0x93 in a run's screen output); it must not kill the reader
+                            text=True, bufsize=1, errors="replace",   # LIGGGHTS may print
+                            # a stray non-UTF-8 byte (seen: 0x93 in a run's screen output)
+                            start_new_session=True, preexec_fn=_PREEXEC)
     reader = _ProgressReader(proc.stdout, bar, time_columns or {"v_t_release": 0.0})
     reader.start()
     try:
         proc.wait(timeout=timeout_s)
     except subprocess.TimeoutExpired:
-        proc.kill()
-        proc.wait()
+        kill_group(proc, grace_s=0.0)
         reader.join(5)
         raise SolverFailed(f"LIGGGHTS did not finish within {timeout_s:.0f} s and was stopped",
                            run_dir, None, "".join(reader.lines[-20:])) from None
+    except BaseException:
+        kill_group(proc)          # an interrupt: LIGGGHTS must not outlive us
+        raise
     finally:
         if bar is not None:
+            if proc.returncode == 0:
+                bar.n = bar.total       # a run that came to rest early is done: 100 %
+                bar.refresh()
             bar.close()
     reader.join(10)
     screen = "".join(reader.lines)

@@ -5,14 +5,24 @@ It is written in a temporary directory and renamed into place only when LIGGGHTS
 and its outputs were checked, with a ``manifest.json`` (parameters, seed, LIGGGHTS version,
 file hashes, wall-clock).  So a directory with that name is always complete, a killed run
 leaves only a ``.tmp-*`` directory behind, and a finished run is never recomputed.
+
+A finished run is reused only while its files match the manifest: each file's size and
+mtime are compared with those recorded (cheap), and its SHA-256 is recomputed when they
+differ or when the store is opened with ``verify=True``.  A damaged run (or a directory
+with that name but no manifest) is never read: it is set aside as ``.broken-*`` with a
+warning naming it, and the run is made again.  ``scan``/``clean`` list and remove broken
+entries and stale ``.tmp-*`` directories (``flume store check|clean``).
 """
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import json
+import logging
 import os
 import platform
+import re
 import shutil
 import time
 from dataclasses import dataclass
@@ -21,9 +31,14 @@ from pathlib import Path
 from typing import Callable
 
 from . import __version__
-from .errors import FlumeInputError
+from .errors import DamagedRun
 
 MANIFEST = "manifest.json"
+VERIFIED = ".verified.json"   # sizes and mtimes whose hashes were re-checked (a cache)
+STALE_AFTER_S = 86400.0       # a .tmp-* directory older than this is stale whatever its owner
+_FINAL = re.compile(r"^[a-z][a-z0-9_]*-[0-9a-f]{16}$")
+_TMP = re.compile(r"^\.tmp-(?P<key>.+?-[0-9a-f]{16})-(?P<pid>\d+)-(?P<ms>\d+)(?:-(?P<host>.+))?$")
+log = logging.getLogger("liggghts_flume")
 
 
 def canonical_json(params: dict) -> str:
@@ -62,26 +77,92 @@ class RunRecord:
         return self.manifest["parameters"]
 
 
-def read_record(path: Path) -> RunRecord:
+def _stat(p: Path) -> list[int]:
+    st = p.stat()
+    return [st.st_size, st.st_mtime_ns]
+
+
+def inspect_run(path: Path, verify: bool = False) -> tuple[str | None, dict | None]:
+    """(None, manifest) for a finished run whose files match its manifest, else (what is
+    wrong, None).  Sizes and mtimes first; the hash where they differ, or for every file
+    with ``verify``."""
     path = Path(path)
-    manifest_path = path / MANIFEST
-    if not manifest_path.exists():
-        raise FlumeInputError("run_dir", str(path), f"a finished run directory containing {MANIFEST}")
-    return RunRecord(path, json.loads(manifest_path.read_text()))
+    if not path.is_dir():
+        return "no such run directory", None
+    try:
+        manifest = json.loads((path / MANIFEST).read_text())
+    except FileNotFoundError:
+        return f"unfinished: no {MANIFEST}", None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+        return f"damaged: {MANIFEST} is not readable JSON", None
+    files = manifest.get("files") if isinstance(manifest, dict) else None
+    if not isinstance(files, dict) or not files:
+        return f"damaged: {MANIFEST} lists no files", None
+    recorded = manifest.get("file_stats") or {}
+    try:
+        cached = json.loads((path / VERIFIED).read_text())
+    except (OSError, ValueError):
+        cached = {}
+    rehashed = {}
+    for rel, digest in files.items():
+        p = path / rel
+        try:
+            now = _stat(p)
+        except FileNotFoundError:
+            return f"damaged: {rel} is missing", None
+        if not verify and now in (recorded.get(rel), cached.get(rel)):
+            continue
+        if file_sha256(p) != digest:
+            was = recorded.get(rel)
+            size = f" ({now[0]} bytes, {was[0]} when finished)" if was and was[0] != now[0] else ""
+            return f"damaged: {rel} differs from its SHA-256 in {MANIFEST}{size}", None
+        rehashed[rel] = now
+    if rehashed:
+        # A copied store has new mtimes: remember what was re-hashed so the next look is cheap.
+        # A cache only: if the store is read-only the hashes are simply checked again next time.
+        try:
+            tmp = path / f"{VERIFIED}.{os.getpid()}"
+            tmp.write_text(json.dumps({**cached, **rehashed}))
+            os.replace(tmp, path / VERIFIED)
+        except OSError:
+            pass
+    return None, manifest
+
+
+def read_record(path: Path, verify: bool = False) -> RunRecord:
+    """The finished run at ``path``; DamagedRun if it is unfinished or its files changed."""
+    problem, manifest = inspect_run(path, verify)
+    if problem is not None:
+        raise DamagedRun(Path(path), problem + " (a finished run is needed; flume store check "
+                         "lists the broken ones)")
+    return RunRecord(Path(path), manifest)
 
 
 class RunStore:
     """Finds or makes the run directory of a parameter set."""
 
-    def __init__(self, root: Path | str = "runs"):
+    def __init__(self, root: Path | str = "runs", verify: bool = False):
         self.root = Path(root)
+        self.verify = bool(verify)
 
     def path_for(self, kind: str, params: dict) -> Path:
         return self.root / f"{kind}-{params_hash(params)}"
 
     def find(self, kind: str, params: dict) -> RunRecord | None:
+        """The intact finished run, or None (also for a damaged one, which is never read)."""
         path = self.path_for(kind, params)
-        return read_record(path) if (path / MANIFEST).exists() else None
+        if not path.exists():
+            return None
+        problem, manifest = inspect_run(path, self.verify)
+        return RunRecord(path, manifest) if problem is None else None
+
+    def _set_aside(self, path: Path, problem: str) -> None:
+        aside = self.root / f".broken-{path.name}-{time.strftime('%Y%m%dT%H%M%S')}-{os.getpid()}"
+        try:
+            os.rename(path, aside)
+        except FileNotFoundError:
+            return                                  # another process set it aside first
+        log.warning("run %s is %s: set aside as %s, running it again", path, problem, aside.name)
 
     def run(self, kind: str, params: dict, produce: Callable[[Path], dict]) -> RunRecord:
         """Return the finished run for ``params``, producing it if absent.
@@ -90,14 +171,22 @@ class RunStore:
         manifest's extra fields; any exception leaves the final name untouched.
         """
         final = self.path_for(kind, params)
-        done = self.find(kind, params)
-        if done is not None:
-            return done
+        if final.exists():
+            problem, manifest = inspect_run(final, self.verify)
+            if problem is None:
+                return RunRecord(final, manifest)
+            self._set_aside(final, problem)
         self.root.mkdir(parents=True, exist_ok=True)
-        tmp = self.root / f".tmp-{final.name}-{os.getpid()}-{int(time.time() * 1000)}"
+        tmp = self.root / (f".tmp-{final.name}-{os.getpid()}-{int(time.time() * 1000)}-"
+                           f"{platform.node() or 'host'}")
         tmp.mkdir()
         start = time.monotonic()
-        extra = produce(tmp)
+        try:
+            extra = produce(tmp)
+        except KeyboardInterrupt:
+            shutil.rmtree(tmp, ignore_errors=True)   # an interrupted run is of no use
+            raise
+        paths = [p for p in sorted(tmp.rglob("*")) if p.is_file()]
         manifest = {
             "kind": kind,
             "key": final.name,
@@ -107,16 +196,91 @@ class RunStore:
             "host": platform.node(),
             "liggghts_flume_version": __version__,
             **extra,
-            "files": {p.relative_to(tmp).as_posix(): file_sha256(p)
-                      for p in sorted(tmp.rglob("*")) if p.is_file()},
+            "files": {p.relative_to(tmp).as_posix(): file_sha256(p) for p in paths},
+            "file_stats": {p.relative_to(tmp).as_posix(): _stat(p) for p in paths},
         }
         (tmp / MANIFEST).write_text(json.dumps(manifest, indent=2, default=_jsonable))
-        try:
-            os.rename(tmp, final)
-        except OSError:
-            # Another process finished the same run first: keep theirs, drop ours.
-            if (final / MANIFEST).exists():
-                shutil.rmtree(tmp, ignore_errors=True)
-            else:
-                raise
+        self._publish(tmp, final)
         return read_record(final)
+
+    def _publish(self, tmp: Path, final: Path) -> None:
+        """Rename ``tmp`` to ``final``; a broken ``final`` in the way is set aside first."""
+        for _ in range(5):
+            try:
+                os.rename(tmp, final)
+                return
+            except OSError as err:
+                if err.errno not in (errno.ENOTEMPTY, errno.EEXIST):
+                    raise
+            problem, _ = inspect_run(final)
+            if problem is None:
+                # Another process finished the same run first: keep theirs, drop ours.
+                shutil.rmtree(tmp, ignore_errors=True)
+                return
+            self._set_aside(final, problem)
+        raise OSError(f"could not rename {tmp} to {final}: it keeps reappearing")
+
+
+# --- flume store check | clean -----------------------------------------------------------
+
+@dataclass(frozen=True)
+class Entry:
+    name: str
+    status: str        # ok, unfinished, damaged, running, stale, set-aside
+    detail: str = ""
+
+    @property
+    def removable(self) -> bool:
+        return self.status in ("unfinished", "damaged", "stale", "set-aside")
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def _tmp_status(path: Path, now: float) -> Entry:
+    m = _TMP.match(path.name)
+    started = int(m.group("ms")) / 1000 if m else path.stat().st_mtime
+    age_h = (now - started) / 3600
+    if now - started > STALE_AFTER_S:
+        return Entry(path.name, "stale", f"started {age_h:.0f} h ago")
+    host = m.group("host") if m else None
+    # The owner's process is judged only on its own host (a store shared with Dask workers);
+    # names from before the host was recorded are taken to be from this host.
+    if m and host in (None, platform.node()) and not _pid_alive(int(m.group("pid"))):
+        return Entry(path.name, "stale", f"its process {m.group('pid')} is gone")
+    return Entry(path.name, "running", f"started {age_h * 60:.0f} min ago"
+                 + (f" by process {m.group('pid')}" if m else ""))
+
+
+def scan(root: Path | str, verify: bool = False) -> list[Entry]:
+    """Every run-store entry under ``root`` and its state (other names are not the store's)."""
+    root, now, out = Path(root), time.time(), []
+    for path in sorted(root.iterdir()):
+        if not path.is_dir():
+            continue
+        if _FINAL.match(path.name):
+            problem, _ = inspect_run(path, verify)
+            status = "ok" if problem is None else problem.split(":")[0]
+            out.append(Entry(path.name, status, "" if problem is None else problem))
+        elif path.name.startswith(".tmp-"):
+            out.append(_tmp_status(path, now))
+        elif path.name.startswith(".broken-"):
+            out.append(Entry(path.name, "set-aside", "a damaged or unfinished run set aside"))
+    return out
+
+
+def clean(root: Path | str, entries: list[Entry]) -> list[Entry]:
+    """Remove the removable ``entries`` (from :func:`scan`); return those removed."""
+    removed = []
+    for e in entries:
+        if e.removable:
+            shutil.rmtree(Path(root) / e.name)
+            removed.append(e)
+    return removed

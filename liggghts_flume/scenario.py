@@ -6,12 +6,13 @@ of it: it is post-processing and can be re-done on a finished run.
 
 The contact model defaults to the calibration of the scenario's shape
 (``ContactModel.calibrated(shape)``: inputs/calibrated.toml, written by ``flume calibrate``;
-Table 6 where it is absent); ``contact=...`` overrides it.
+an error where it is absent); ``contact=...`` overrides it (``ContactModel()``: Table 6).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import numbers
 from dataclasses import dataclass, field
 
 from .calibration import SOURCE_PREFIX as CALIBRATED_SOURCE
@@ -69,6 +70,22 @@ def _default_of_another_shape(contact: ContactModel, shape: str) -> bool:
         and contact != ContactModel.calibrated(shape)
 
 
+def _integer(name: str, value, lo: int, hi: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise FlumeInputError(name, value, f"an integer in [{lo}, {hi}]")
+    return check_int(name, value, lo, hi)
+
+
+def _calibrated_for_flume(shape: str) -> ContactModel:
+    """The default contact of a flume run: the shape's drop and heap calibration.  Its
+    absence is an error, not a silent Table 6 (which is chosen with contact=ContactModel())."""
+    from . import calibration
+    from .calfile import require
+
+    require(calibration.read_calibrated(), shape, calibration.CALIBRATED_PATH)
+    return ContactModel.calibrated(shape)
+
+
 @dataclass(frozen=True)
 class Scenario:
     flume: Flume = field(default_factory=Flume)
@@ -83,15 +100,19 @@ class Scenario:
     control: RunControl = field(default_factory=RunControl)
 
     def __post_init__(self):
+        from .rocks.spec import CLUSTERS
+
+        check_choice("cluster", self.cluster, tuple(CLUSTERS))
         check_choice("shape", self.shape, SHAPES)
-        if self.contact is None or _default_of_another_shape(self.contact, self.shape):
-            object.__setattr__(self, "contact", ContactModel.calibrated(self.shape))
-        elif not isinstance(self.contact, ContactModel):
+        if self.contact is not None and not isinstance(self.contact, ContactModel):
             raise FlumeInputError("contact", type(self.contact).__name__, "a ContactModel or None")
-        check_int("seed", self.seed, 0, 2**31 - 1)
-        check_int("spheres_per_clump", self.spheres_per_clump, 1, 200)
+        if self.contact is None or _default_of_another_shape(self.contact, self.shape):
+            object.__setattr__(self, "contact", _calibrated_for_flume(self.shape))
+        # integers only: seed=2.0 would hash to a run of its own, the same as seed=2's
+        _integer("seed", self.seed, 0, 2**31 - 1)
+        _integer("spheres_per_clump", self.spheres_per_clump, 1, 200)
         if self.n_stones is not None:
-            check_int("n_stones", self.n_stones, 1, 10000)
+            _integer("n_stones", self.n_stones, 1, CLUSTERS[self.cluster].n_stones)
         if not isinstance(self.flume, Flume):
             raise FlumeInputError("flume", type(self.flume).__name__, "a geometry.Flume")
 

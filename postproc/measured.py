@@ -36,16 +36,18 @@ def _read_csv(path, columns) -> pd.DataFrame:
     path = Path(path)
     if not path.is_file():
         raise ReadError(f"{path}: file not found")
-    lines = [n for n, text in enumerate(path.read_text(encoding="utf-8").splitlines(), 1)
-             if text.strip() and not text.lstrip().startswith("#")]
     try:
+        lines = [n for n, text in enumerate(path.read_text(encoding="utf-8").splitlines(), 1)
+                 if text.strip() and not text.lstrip().startswith("#")]
         df = pd.read_csv(path, comment="#", skipinitialspace=True)
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
-        raise ReadError(f"{path}: not a readable CSV file ({exc})") from None
+        raise ReadError(f"{path}: not a readable CSV file ({type(exc).__name__})") from None
     missing = [c for c in columns if c not in df.columns]
     if missing:
         raise ReadError(f"{path}: missing column(s) {missing}; required columns are {columns}, "
                         f"found {list(df.columns)}")
+    if df.empty:
+        raise ReadError(f"{path}: no data rows (only the header {list(df.columns)})")
     df = df[columns].copy()
     df.attrs["path"], df.attrs["lines"] = str(path), lines[1:]
     return df

@@ -21,17 +21,17 @@ from __future__ import annotations
 import math
 import os
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import as_completed
 from dataclasses import dataclass, field, replace
 from datetime import datetime, timezone
-from multiprocessing import get_context
 from pathlib import Path
 from typing import Callable, Iterator, Sequence
 
 import pandas as pd
 
 from ..experiments.flume import run_key
-from ..errors import FlumeInputError, StonesLost, check_int
+from ..errors import FlumeInputError, Interrupted, StonesLost, check_int
+from ..interrupts import call_in_worker, spawn_pool, stop_pool
 from ..runstore import RunStore
 from ..scenario import Scenario
 from .grid import scenario_keys
@@ -114,12 +114,14 @@ def run_or_retry(scenario: Scenario, store: RunStore, profile=None) -> Path:
     return record.path
 
 
-def run_task(scenario: Scenario, store_root: str, profile=None, pad=None) -> dict:
+def run_task(scenario: Scenario, store_root: str | RunStore, profile=None, pad=None) -> dict:
     """Run (or reuse, or retry finer: :func:`run_or_retry`) one flume run; return its
-    runs.csv row.  The one task of every executor."""
+    runs.csv row.  The one task of every executor.  ``store_root``: a path, or a RunStore
+    (which carries ``verify``)."""
     from .results import run_row
 
-    return run_row(run_or_retry(scenario, RunStore(store_root), profile), pad)
+    store = store_root if isinstance(store_root, RunStore) else RunStore(store_root)
+    return run_row(run_or_retry(scenario, store, profile), pad)
 
 
 Outcome = tuple[int, dict | None, BaseException | None]
@@ -143,21 +145,27 @@ class LocalPool:
     def map_unordered(self, fn: Callable, calls: Sequence[tuple]) -> Iterator[Outcome]:
         if not calls:
             return
-        pool = ProcessPoolExecutor(max_workers=min(self.workers, len(calls)),
-                                   mp_context=get_context("spawn"))
+        # interrupts.spawn_pool: workers stop their LIGGGHTS on SIGTERM and die with us
+        pool = spawn_pool(min(self.workers, len(calls)))
         try:
-            futures = {pool.submit(fn, *args): i for i, args in enumerate(calls)}
+            futures = {pool.submit(call_in_worker, fn, *args): i for i, args in enumerate(calls)}
             for f in as_completed(futures):
                 err = f.exception()
                 yield futures[f], (None if err else f.result()), err
-        finally:
-            pool.shutdown(wait=True, cancel_futures=True)
+        except BaseException:          # an interrupt, or the caller stopped iterating
+            stop_pool(pool)
+            raise
+        pool.shutdown(wait=True)
 
 
 class DaskExecutor:
     """Tasks on a ``distributed`` cluster; ``address`` of its scheduler, or a Client."""
 
-    def __init__(self, address):
+    def __init__(self, address, probe_timeout_s: float = 5.0):
+        from distributed import Client
+
+        if not isinstance(address, Client):
+            check_scheduler(address, probe_timeout_s)
         self.address = address
 
     def __repr__(self):
@@ -168,9 +176,6 @@ class DaskExecutor:
 
         if isinstance(self.address, Client):
             return self.address, False
-        if not isinstance(self.address, str) or not self.address:
-            raise FlumeInputError("scheduler", self.address,
-                                  "a scheduler address such as tcp://host:8786")
         return Client(self.address, timeout=60), True
 
     @property
@@ -201,6 +206,32 @@ class DaskExecutor:
         finally:
             if own:
                 client.close()
+
+
+def check_scheduler(address, timeout_s: float = 5.0, name: str = "scheduler") -> str:
+    """``address`` if it is a well-formed scheduler address that accepts a connection within
+    ``timeout_s`` (Client's own wait is 60 s, then a long chained OSError)."""
+    import socket
+    from urllib.parse import urlsplit
+
+    allowed = "a scheduler address such as tcp://host:8786"
+    if not isinstance(address, str) or not address:
+        raise FlumeInputError(name, address, allowed)
+    parts = urlsplit(address if "://" in address else f"tcp://{address}")
+    try:
+        host, port = parts.hostname, parts.port
+    except ValueError:
+        host = port = None
+    if parts.scheme not in ("tcp", "tls") or not host or port is None or parts.path not in ("", "/"):
+        raise FlumeInputError(name, address, allowed)
+    try:
+        socket.create_connection((host, port), timeout=timeout_s).close()
+    except OSError as err:
+        raise FlumeInputError(name, address, f"a scheduler that accepts connections; "
+                              f"{host}:{port} did not within {timeout_s:g} s "
+                              f"({err.strerror or type(err).__name__}): is dask-scheduler "
+                              "running there?") from None
+    return address
 
 
 @dataclass
@@ -253,14 +284,16 @@ def run_campaign(scenarios: Sequence[Scenario], *, out: Path | str = "results/ca
 
     bar = None
     if progress:
-        from tqdm.auto import tqdm
+        from ..progress import progress_bar
 
-        bar = tqdm(total=len(scenarios), unit="run", desc=f"campaign ({already} finished before)",
-                   bar_format="{desc}: {n}/{total} runs |{bar}| [{elapsed}{postfix}]")
+        bar = progress_bar(len(scenarios), f"campaign ({already} finished before)", "runs",
+                           "{desc}: {n}/{total} runs |{bar}| [{elapsed}{postfix}]",
+                           fmt_n=lambda v: f"{v:.0f}")
     rows, failures, n_computed = [], [], 0
-    calls = [(s, store_root, profile, pad) for s in scenarios]
+    calls = [(s, RunStore(store_root, verify=store.verify), profile, pad) for s in scenarios]
+    outcomes = executor.map_unordered(run_task, calls)
     try:
-        for i, row, err in executor.map_unordered(run_task, calls):
+        for i, row, err in outcomes:
             if err is not None:
                 if not isinstance(err, Exception):
                     raise err
@@ -272,12 +305,21 @@ def run_campaign(scenarios: Sequence[Scenario], *, out: Path | str = "results/ca
                 write_csv_atomic(runs_table(rows), out / "runs.csv")
             if bar is not None:
                 done = len(rows) + len(failures)
-                mean_s = (sum(r["wallclock_s"] for r in rows) / len(rows)) if rows else math.nan
-                left = (len(scenarios) - done) * mean_s / min(workers, len(scenarios))
-                bar.set_postfix_str(f", ~{_fmt_time(left)} left at {mean_s:.0f} s/run "
-                                    f"on {workers} worker(s)", refresh=False)
+                timed = [r["wallclock_s"] for r in rows if r["created_utc"] >= started_utc]
+                if timed:            # runs computed now, not reused ones (their time is old)
+                    mean_s = sum(timed) / len(timed)
+                    left = (len(scenarios) - done) * mean_s / min(workers, len(scenarios))
+                    bar.set_postfix_str(f", ~{_fmt_time(left)} left at {mean_s:.0f} s/run "
+                                        f"on {workers} worker(s)", refresh=False)
                 bar.update(1)
+    except Interrupted as err:
+        # what finished is in runs.csv and the store; the caller says how to resume
+        err.finished, err.total = len(rows), len(scenarios)
+        raise
     finally:
+        close = getattr(outcomes, "close", None)
+        if close is not None:
+            close()                   # stops the pool now, not when the traceback is freed
         if bar is not None:
             bar.close()
     runs = runs_table(rows)

@@ -1,0 +1,404 @@
+"""The bad-input matrix (issue 13): every case gets one clear line and the right exit code,
+before any LIGGGHTS process starts and before any directory is made.
+
+LIGGGHTS_BINARY points at a binary that does not exist, so a case that got as far as the
+solver would end in SolverNotFound (exit 3) instead of its own error; the few cases that are
+valid input end exactly there, which proves they passed validation.  Nothing here runs
+LIGGGHTS: the matrix is in the fast tier.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import re
+import traceback
+from contextlib import redirect_stderr, redirect_stdout
+from pathlib import Path
+
+import pytest
+
+from liggghts_flume.cli import main
+
+CALIBRATED = (Path(__file__).resolve().parent.parent / "inputs" / "calibrated.toml").read_text()
+MEASURED_OK = ("cluster,angle_deg,offset_m,location,test,force_N\n"
+               "C1,45,0,wall,1,80\nC1,45,0,wall,2,90\n")
+
+
+def _files(root: Path) -> dict[str, Path]:
+    """The bad files the cases name (made fresh in each test's directory)."""
+    f = {}
+
+    def put(name, text, mode="w"):
+        p = root / "in" / name
+        p.parent.mkdir(parents=True, exist_ok=True)
+        p.write_bytes(text) if mode == "wb" else p.write_text(text)
+        f[name] = p
+
+    put("a_file", "not a directory\n")
+    put("empty.toml", "")
+    put("not.toml", "this is = = not toml [\n")
+    put("binary.toml", bytes(range(256)) * 4, "wb")
+    put("mistyped.toml", CALIBRATED.replace("[clumps.drop]", "[clump.drop]"))
+    put("drip.toml", CALIBRATED.replace("[clumps.drop]", "[clumps.drip]"))
+    put("no_tension.toml", CALIBRATED.replace("no_tension = true", 'no_tension = "no"', 1))
+    put("cor15.toml", CALIBRATED.replace("restitution = 0.3450326727428499", "restitution = 1.5"))
+    put("cor_text.toml", CALIBRATED.replace("restitution = 0.3450326727428499",
+                                            'restitution = "0.34"'))
+    put("unknown_key.toml", CALIBRATED.replace("no_tension = true",
+                                               "no_tension = true\nrestitutoin = 0.3", 1))
+    put("friction_neg.toml", CALIBRATED.replace("[clumps.heap]\nfriction = 0.38",
+                                                "[clumps.heap]\nfriction = -0.38"))
+    put("no_clumps.toml", re.sub(r"\[clumps\.(drop|heap)\]", r"[unused.\1]", CALIBRATED))
+    put("header_only.csv", "cluster,angle_deg,offset_m,location,test,force_N\n")
+    put("binary.csv", bytes(range(256)) * 8, "wb")
+    put("measured_ok.csv", MEASURED_OK)
+    put("bad_model.toml", "[model]\nname = 3\n[nonsense]\nx = 1\n")
+    put("corrupt.json", "{not json")
+    run = root / "in" / "no_manifest_run"
+    (run).mkdir()
+    (run / "forces.txt").write_text("# t f\n0 1\n")
+    f["no_manifest_run"] = run
+    bad = root / "in" / "corrupt_manifest_run"
+    bad.mkdir()
+    (bad / "manifest.json").write_text("{\"kind\": \"flume\", ")
+    f["corrupt_manifest_run"] = bad
+    dam = root / "in" / "damaged_run"
+    dam.mkdir()
+    (dam / "forces.txt").write_text("# t wall\n0.0 1.0\n0.1 94.8\n0.2 3.0\n")
+    from liggghts_flume.runstore import file_sha256
+    manifest = {"kind": "flume", "key": "damaged_run", "parameters": {},
+                "files": {"forces.txt": file_sha256(dam / "forces.txt")}}
+    (dam / "manifest.json").write_text(json.dumps(manifest))
+    (dam / "forces.txt").write_text("# t wall\n0.0 1.0\n")          # cut at a line boundary
+    f["damaged_run"] = dam
+    return f
+
+
+# (id, argv with {name} placeholders for the files above and {tmp} for the test directory,
+#  exit code, a regex the first line of stderr must match)
+E = r"^flume: error: "
+CLI = [
+    # scenario options of `run`
+    ("run-cluster-C3", ["run", "--cluster", "C3"], 2, E + r"cluster='C3' is not allowed: one of 'C1', 'C2'"),
+    ("run-shape", ["run", "--shape", "cubes"], 2, E + r"shape='cubes' is not allowed"),
+    ("run-angle-80", ["run", "--angle", "80"], 2, E + r"slope_angle_deg=80.0 is not allowed"),
+    ("run-angle-nan", ["run", "--angle", "nan"], 2, E + r"slope_angle_deg=nan is not allowed"),
+    ("run-offset", ["run", "--offset", "2.0"], 2, E + r"wall_offset_m=2.0 is not allowed"),
+    ("run-bed", ["run", "--bed", "bumpy"], 2, E + r"bed='bumpy' is not allowed"),
+    ("run-seed-neg", ["run", "--seed", "-1"], 2, E + r"seed=-1 is not allowed"),
+    ("run-seed-float", ["run", "--seed", "2.5"], 2, E + r"argument --seed: .*2\.5"),
+    ("run-spc-0", ["run", "--spheres-per-clump", "0"], 2, E + r"spheres_per_clump=0 is not allowed"),
+    ("run-max-time-0", ["run", "--max-time", "0"], 2, E + r"max_time_s=0.0 is not allowed"),
+    ("run-max-time-100", ["run", "--max-time", "100"], 2, E + r"max_time_s=100.0 is not allowed"),
+    ("run-max-time-0.5-is-valid", ["run", "--max-time", "0.5", "--store", "{tmp}/s"], 3,
+     r"^flume: LIGGGHTS .*not found"),
+    ("run-store-under-file", ["run", "--store", "{a_file}/runs"], 2, E + r"--store=.*is not allowed: .*writable"),
+    ("run-out-under-file", ["run", "--out", "{a_file}/rep"], 2, E + r"--out=.*is not allowed: .*writable"),
+    ("run-model-unknown", ["run", "--model", "nosuch"], 2, E + r"model='nosuch' is not allowed"),
+    ("run-model-bad-file", ["run", "--model", "{bad_model.toml}"], 2, E + r".*bad_model.toml"),
+    ("run-contact-choice", ["run", "--contact", "table7"], 2, E + r"argument --contact: .*table7"),
+    ("run-calibration-missing", ["run", "--calibration", "{tmp}/nosuch.toml"], 2,
+     E + r"--calibration=.*nosuch.toml.* is not allowed"),
+    ("run-calibration-empty", ["run", "--calibration", "{empty.toml}"], 2,
+     E + r".*empty.toml: no calibration of clumps"),
+    ("run-calibration-no-shape", ["run", "--calibration", "{no_clumps.toml}"], 2,
+     E + r".*no_clumps.toml: (line \d+: )?.*unused"),
+    ("run-calibration-mistyped-section", ["run", "--calibration", "{mistyped.toml}"], 2,
+     E + r".*mistyped.toml: line \d+: .*\[clump\b"),
+    ("run-calibration-mistyped-part", ["run", "--calibration", "{drip.toml}"], 2,
+     E + r".*drip.toml: line \d+: .*drip"),
+    ("run-calibration-no-tension-no", ["run", "--calibration", "{no_tension.toml}"], 2,
+     E + r".*no_tension.toml: line \d+: .*no_tension.*'no'.*true or false"),
+    ("run-calibration-cor-1.5", ["run", "--calibration", "{cor15.toml}"], 2,
+     E + r".*cor15.toml: line \d+: .*restitution.*1.5"),
+    ("run-calibration-cor-text", ["run", "--calibration", "{cor_text.toml}"], 2,
+     E + r".*cor_text.toml: line \d+: .*restitution.*'0.34'.*number"),
+    ("run-calibration-unknown-key", ["run", "--calibration", "{unknown_key.toml}"], 2,
+     E + r".*unknown_key.toml: line \d+: .*restitutoin"),
+    ("run-calibration-friction-neg", ["run", "--calibration", "{friction_neg.toml}"], 2,
+     E + r".*friction_neg.toml: line \d+: .*friction.*-0.38"),
+    ("run-calibration-not-toml", ["run", "--calibration", "{not.toml}"], 2, E + r".*not.toml: .*TOML"),
+    ("run-calibration-binary", ["run", "--calibration", "{binary.toml}"], 2, E + r".*binary.toml: .*"),
+    ("run-calibration-with-table6", ["run", "--contact", "table6", "--calibration", "{empty.toml}"],
+     2, E + r"--calibration=.*not with --contact table6"),
+    ("run-table6-is-valid", ["run", "--contact", "table6", "--store", "{tmp}/s"], 3,
+     r"^flume: LIGGGHTS .*not found"),
+    ("demo-store-under-file", ["demo", "--store", "{a_file}/runs"], 2, E + r"--store=.*writable"),
+    ("demo-out-under-file", ["demo", "--out", "{a_file}/demo"], 2, E + r"--out=.*writable"),
+    # campaign
+    ("campaign-seeds-0", ["campaign", "--small", "--seeds", "0"], 2, E + r"--seeds=0 is not allowed"),
+    ("campaign-seeds-neg", ["campaign", "--seeds", "-1"], 2, E + r"--seeds=-1 is not allowed"),
+    ("campaign-seeds-text", ["campaign", "--seeds", "two"], 2, E + r"argument --seeds: .*two"),
+    ("campaign-workers-0", ["campaign", "--small", "--workers", "0"], 2, E + r"--workers=0 is not allowed"),
+    ("campaign-workers-neg", ["campaign", "--small", "--workers", "-2"], 2, E + r"--workers=-2 is not allowed"),
+    ("campaign-scheduler-malformed", ["campaign", "--small", "--scheduler", "not an address"], 2,
+     E + r"--scheduler='not an address' is not allowed"),
+    ("campaign-scheduler-unreachable", ["campaign", "--small", "--scheduler", "tcp://127.0.0.1:1"],
+     2, E + r"--scheduler='tcp://127.0.0.1:1' is not allowed: .*(reach|refused)"),
+    ("campaign-scheduler-and-workers", ["campaign", "--small", "--scheduler", "tcp://127.0.0.1:1",
+                                        "--workers", "2"], 2, E + r"--workers=2 is not allowed"),
+    ("campaign-out-under-file", ["campaign", "--small", "--out", "{a_file}/c"], 2, E + r"--out=.*writable"),
+    ("campaign-store-under-file", ["campaign", "--small", "--store", "{a_file}/r"], 2, E + r"--store=.*writable"),
+    ("campaign-from-runs-missing", ["campaign", "--from-runs", "{tmp}/nosuch.csv"], 2,
+     E + r".*nosuch.csv"),
+    ("campaign-model-unknown", ["campaign", "--small", "--model", "nosuch"], 2, E + r"model='nosuch'"),
+    ("campaign-calibration-mistyped", ["campaign", "--small", "--calibration", "{mistyped.toml}"],
+     2, E + r".*mistyped.toml: line \d+"),
+    # diagnose, synthesize, criticize, calibrate
+    ("diagnose-no-measured-small", ["diagnose", "--out", "{tmp}/d"], 2, E + r"--measured"),
+    ("diagnose-header-only", ["diagnose", "--measured", "{header_only.csv}", "--out", "{tmp}/d"], 2,
+     E + r".*header_only.csv: .*no (data )?rows"),
+    ("diagnose-binary-csv", ["diagnose", "--measured", "{binary.csv}", "--out", "{tmp}/d"], 2,
+     E + r".*binary.csv: "),
+    ("diagnose-missing-csv", ["diagnose", "--measured", "{tmp}/nosuch.csv", "--out", "{tmp}/d"], 2,
+     E + r".*nosuch.csv: file not found"),
+    ("diagnose-workers-0", ["diagnose", "--measured", "{measured_ok.csv}", "--out", "{tmp}/d",
+                            "--workers", "0"], 2, E + r"--workers=0 is not allowed"),
+    ("diagnose-out-under-file", ["diagnose", "--measured", "{measured_ok.csv}", "--out",
+                                 "{a_file}/d"], 2, E + r"--out=.*writable"),
+    ("diagnose-scenario", ["diagnose", "--scenario", "huge", "--measured", "{measured_ok.csv}",
+                           "--out", "{tmp}/d"], 2, E + r"scenario='huge' is not allowed"),
+    ("diagnose-causes", ["diagnose", "--measured", "{measured_ok.csv}", "--out", "{tmp}/d",
+                         "--causes", "nosuch"], 2, E + r".*nosuch"),
+    ("synthesize-effect-unknown", ["synthesize", "--effect", "bogus=1", "--out", "{tmp}/m.csv"], 2,
+     E + r".*bogus"),
+    ("synthesize-effect-no-value", ["synthesize", "--effect", "rolling_friction", "--out",
+                                    "{tmp}/m.csv"], 2, E + r"effect='rolling_friction' is not allowed"),
+    ("synthesize-scenario", ["synthesize", "--scenario", "huge", "--out", "{tmp}/m.csv"], 2,
+     E + r"scenario='huge'"),
+    ("synthesize-out-under-file", ["synthesize", "--out", "{a_file}/m.csv"], 2, E + r"--out=.*writable"),
+    ("synthesize-workers-0", ["synthesize", "--out", "{tmp}/m.csv", "--workers", "0"], 2,
+     E + r"--workers=0 is not allowed"),
+    ("criticize-features-missing", ["criticize", "--features", "{tmp}/nosuch.csv.gz", "--out",
+                                    "{tmp}/c"], 2, E + r".*nosuch.csv.gz"),
+    ("criticize-bootstrap-0", ["criticize", "--bootstrap", "0", "--out", "{tmp}/c"], 2,
+     E + r"--bootstrap=0 is not allowed"),
+    ("criticize-out-under-file", ["criticize", "--out", "{a_file}/c"], 2, E + r"--out=.*writable"),
+    ("calibrate-workers-0", ["calibrate", "drop", "--quick", "--workers", "0", "--out", "{tmp}/c"],
+     2, E + r"--workers=0 is not allowed"),
+    ("calibrate-store-under-file", ["calibrate", "heap", "--quick", "--store", "{a_file}/r",
+                                    "--out", "{tmp}/c"], 2, E + r"--store=.*writable"),
+    ("calibrate-test-choice", ["calibrate", "bake"], 2, E + r"argument test: .*bake"),
+    # options a verb cannot use are not offered
+    ("mesh-no-cluster", ["mesh", "--cluster", "C1"], 2, E + r"unrecognized arguments: --cluster"),
+    ("mesh-no-seed", ["mesh", "--seed", "3"], 2, E + r"unrecognized arguments: --seed"),
+    ("mesh-no-store", ["mesh", "--store", "x"], 2, E + r"unrecognized arguments: --store"),
+    ("stones-no-angle", ["stones", "--angle", "30"], 2, E + r"unrecognized arguments: --angle"),
+    ("stones-no-max-time", ["stones", "--max-time", "1"], 2, E + r"unrecognized arguments: --max-time"),
+    ("stones-cluster-C3", ["stones", "--cluster", "C3"], 2, E + r"cluster='C3' is not allowed"),
+    ("stones-shape", ["stones", "--shape", "cubes"], 2, E + r"shape='cubes' is not allowed"),
+    ("mesh-out-under-file", ["mesh", "--out", "{a_file}/m"], 2, E + r"--out=.*writable"),
+    ("mesh-angle", ["mesh", "--angle", "5"], 2, E + r"slope_angle_deg=5.0 is not allowed"),
+    # run directories given by the user
+    ("plot-no-manifest", ["plot", "{no_manifest_run}"], 2, E + r".*no_manifest_run.*unfinished"),
+    ("plot-corrupt-manifest", ["plot", "{corrupt_manifest_run}"], 2,
+     E + r".*corrupt_manifest_run.*manifest.json"),
+    ("plot-damaged", ["plot", "{damaged_run}"], 2, E + r".*damaged_run.*damaged: forces.txt"),
+    ("plot-missing-dir", ["plot", "{tmp}/nosuch"], 2, E + r".*nosuch"),
+    ("plot-out-under-file", ["plot", "{damaged_run}", "--out", "{a_file}/r"], 2, E + r"--out=.*writable"),
+    ("export-no-manifest", ["export", "{no_manifest_run}"], 2, E + r".*no_manifest_run.*unfinished"),
+    ("export-damaged", ["export", "{damaged_run}"], 2, E + r".*damaged_run.*damaged: forces.txt"),
+    ("export-every-0", ["export", "{damaged_run}", "--every", "0"], 2, E + r"--every=0 is not allowed"),
+    ("adopt-report-missing", ["adopt", "--report", "{tmp}/nosuch.json", "--out", "{tmp}/m.toml"], 2,
+     E + r".*nosuch.json"),
+    ("adopt-report-corrupt", ["adopt", "--report", "{corrupt.json}", "--out", "{tmp}/m.toml"], 2,
+     E + r".*corrupt.json: not JSON"),
+    # the store verb
+    ("store-verb-choice", ["store", "wipe"], 2, E + r"argument action: .*wipe"),
+    ("store-missing", ["store", "check", "--store", "{tmp}/nosuch"], 2, E + r"--store=.*nosuch.*not allowed"),
+]
+
+
+def _fill(argv, files, tmp):
+    out = []
+    for a in argv:
+        for name, path in files.items():
+            a = a.replace("{" + name + "}", str(path))
+        out.append(a.replace("{tmp}", str(tmp)))
+    return out
+
+
+def run_cli(argv) -> tuple[object, str]:
+    """(exit code or 'traceback: <type>', first line of stderr) of ``flume argv``."""
+    err, out = io.StringIO(), io.StringIO()
+    try:
+        with redirect_stderr(err), redirect_stdout(out):
+            code = main(argv)
+    except SystemExit as exc:
+        code = exc.code
+    except BaseException as exc:             # a bug: the handler re-raises it
+        code = f"traceback: {type(exc).__name__}"
+        err.write(traceback.format_exception_only(exc)[-1])
+    lines = [ln for ln in err.getvalue().splitlines() if ln.strip()]
+    return code, (lines[0] if lines else "")
+
+
+def _census(case_id, code, first, want_code, pattern):
+    """Record good / partial / bad for the issue's before/after count (BAD_INPUT_CENSUS=file)."""
+    path = os.environ.get("BAD_INPUT_CENSUS")
+    if not path:
+        return
+    good = code == want_code and re.search(pattern, first) is not None
+    partial = not good and code == want_code and isinstance(code, int) and code != 0
+    verdict = "good" if good else "partial" if partial else "bad"
+    with open(path, "a") as f:
+        f.write(json.dumps({"case": case_id, "verdict": verdict, "code": str(code),
+                            "first_line": first}) + "\n")
+
+
+@pytest.fixture
+def sandbox(tmp_path, monkeypatch):
+    """A scratch working directory, no LIGGGHTS, a packing cache of its own."""
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("LIGGGHTS_BINARY", "no-such-liggghts-for-the-matrix")
+    monkeypatch.setenv("LIGGGHTS_FLUME_CACHE", str(tmp_path / "cache"))
+    return tmp_path
+
+
+def _tree(root: Path) -> set[str]:
+    return {str(p.relative_to(root)) for p in root.rglob("*")}
+
+
+@pytest.mark.parametrize("case_id,argv,code,pattern", CLI, ids=[c[0] for c in CLI])
+def test_cli_bad_input(case_id, argv, code, pattern, sandbox):
+    files = _files(sandbox)
+    before = _tree(sandbox)
+    got, first = run_cli(_fill(argv, files, sandbox))
+    _census(case_id, got, first, code, pattern)
+    assert (got, bool(re.search(pattern, first))) == (code, True), first
+    # nothing made before the input was found wrong (or, for a valid case, before LIGGGHTS);
+    # the packing cache is not an output
+    made = {p for p in _tree(sandbox) - before if not p.startswith("cache")}
+    assert not made, f"made before failing: {sorted(made)[:5]}"
+
+
+# --- the Python API: the same checks, as exceptions of the project's family ---------------
+
+def _scenario(**kw):
+    from liggghts_flume.scenario import Scenario
+    return Scenario(**kw)
+
+
+def _control(**kw):
+    from liggghts_flume.scenario import RunControl
+    return RunControl(**kw)
+
+
+def _contact(**kw):
+    from liggghts_flume.contact import ContactModel
+    return ContactModel(**kw)
+
+
+def _pool(n):
+    from liggghts_flume.campaign import LocalPool
+    return LocalPool(n)
+
+
+def _dask(address):
+    from liggghts_flume.campaign import DaskExecutor
+    return DaskExecutor(address)
+
+
+def _small(seeds):
+    from liggghts_flume.campaign import small_grid
+    return small_grid(seeds=seeds)
+
+
+def _calibrated(name, shape="clumps"):
+    def call(files):
+        from liggghts_flume.calibration import calibrated_contact
+        return calibrated_contact(shape, files[name])
+    return call
+
+
+def _record(name):
+    def call(files):
+        from liggghts_flume.runstore import read_record
+        return read_record(files[name])
+    return call
+
+
+def _flume(**kw):
+    from liggghts_flume.geometry import Flume
+    return Flume(**kw)
+
+
+def _campaign_empty():
+    from liggghts_flume.campaign import run_campaign
+    return run_campaign([])
+
+
+def _execute_timeout(files):
+    from liggghts_flume.runner import execute
+    return execute(files["no_manifest_run"], timeout_s=0)
+
+
+def _stones(name):
+    from liggghts_flume.rocks import build_cluster
+    return build_cluster(name, "clumps", seed=1)
+
+
+API = [
+    ("api-cluster-C3", lambda f: _scenario(cluster="C3"), "cluster='C3' is not allowed: one of 'C1', 'C2'"),
+    ("api-n-stones-54", lambda f: _scenario(n_stones=54), "n_stones=54 is not allowed: an integer in [1, 53]"),
+    ("api-n-stones-2000", lambda f: _scenario(n_stones=2000), "n_stones=2000 is not allowed"),
+    ("api-n-stones-C2-100", lambda f: _scenario(cluster="C2", n_stones=100),
+     "n_stones=100 is not allowed: an integer in [1, 99]"),
+    ("api-n-stones-float", lambda f: _scenario(n_stones=6.0), "n_stones=6.0 is not allowed: an integer"),
+    ("api-seed-float", lambda f: _scenario(seed=2.0), "seed=2.0 is not allowed: an integer"),
+    ("api-seed-text", lambda f: _scenario(seed="1"), "seed='1' is not allowed: an integer"),
+    ("api-seed-bool", lambda f: _scenario(seed=True), "seed=True is not allowed: an integer"),
+    ("api-spc-float", lambda f: _scenario(spheres_per_clump=12.0), "spheres_per_clump=12.0 is not allowed"),
+    ("api-shape", lambda f: _scenario(shape="cubes"), "shape='cubes' is not allowed"),
+    ("api-flume-type", lambda f: _scenario(flume="x"), "flume='str' is not allowed"),
+    ("api-contact-type", lambda f: _scenario(contact="table6"), "contact='str' is not allowed"),
+    ("api-max-time-neg", lambda f: _control(max_time_s=-1), "max_time_s=-1 is not allowed"),
+    ("api-min-time-above-max", lambda f: _control(max_time_s=0.5),
+     "min_time_s=1.0 is not allowed: a number in [0, 0.5] s"),
+    ("api-timeout-0", lambda f: _control(timeout_s=0), "timeout_s=0 is not allowed"),
+    ("api-no-tension-no", lambda f: _contact(no_tension="no"), "no_tension='no' is not allowed: one of True, False"),
+    ("api-friction-neg", lambda f: _contact(friction=-1), "friction=-1 is not allowed"),
+    ("api-restitution-1.5", lambda f: _contact(restitution=1.5), "restitution=1.5 is not allowed"),
+    ("api-pool-0", lambda f: _pool(0), "workers=0 is not allowed"),
+    ("api-pool-float", lambda f: _pool(2.5), "workers=2.5 is not allowed"),
+    ("api-dask-malformed", lambda f: _dask("not an address"), "scheduler='not an address' is not allowed"),
+    ("api-dask-unreachable", lambda f: _dask("tcp://127.0.0.1:1"), "scheduler='tcp://127.0.0.1:1' is not allowed"),
+    ("api-seeds-0", lambda f: _small(0), "seeds=0 is not allowed"),
+    ("api-seeds-dup", lambda f: _small([1, 1]), "seeds=[1, 1] is not allowed"),
+    ("api-campaign-empty", lambda f: _campaign_empty(), "scenarios=[] is not allowed"),
+    ("api-calibration-mistyped", _calibrated("mistyped.toml"), "mistyped.toml: line"),
+    ("api-calibration-no-tension", _calibrated("no_tension.toml"), "no_tension.toml: line"),
+    ("api-calibration-unknown-key", _calibrated("unknown_key.toml"), "unknown_key.toml: line"),
+    ("api-calibration-not-toml", _calibrated("not.toml"), "not.toml: not valid TOML"),
+    ("api-read-record-no-manifest", _record("no_manifest_run"), "unfinished: no manifest.json"),
+    ("api-read-record-corrupt", _record("corrupt_manifest_run"), "corrupt_manifest_run"),
+    ("api-read-record-damaged", _record("damaged_run"), "damaged_run"),
+    ("api-flume-angle", lambda f: _flume(slope_angle_deg=80), "slope_angle_deg=80 is not allowed"),
+    ("api-execute-timeout-0", _execute_timeout, "timeout_s=0 is not allowed"),
+    ("api-stones-C3", lambda f: _stones("C3"), "cluster='C3' is not allowed"),
+]
+
+
+@pytest.mark.parametrize("case_id,call,first", API, ids=[c[0] for c in API])
+def test_api_bad_input(case_id, call, first, sandbox):
+    from liggghts_flume import errors
+
+    # (the tuple: so that the before-picture census runs on code without FlumeError)
+    FlumeError = getattr(errors, "FlumeError", (errors.FlumeInputError, errors.ReadError))
+    files = _files(sandbox)
+    try:
+        call(files)
+        got, line = "no error", ""
+    except FlumeError as exc:
+        got, line = 2, (str(exc).splitlines() or [""])[0]
+    except Exception as exc:                      # noqa: BLE001 - the census counts these
+        got, line = f"{type(exc).__name__}", (str(exc).splitlines() or [""])[0]
+    _census(case_id, got, line, 2, re.escape(first))
+    assert got == 2, f"{got}: {line}"
+    assert line.startswith(first) or first in line, line
+
+
+def test_the_matrix_has_at_least_60_cases():
+    assert len(CLI) + len(API) >= 60
