@@ -646,22 +646,30 @@ def _setup_logging() -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """``flume ARGS``: parse, check, run the verb through :func:`handled`."""
+    args = build_parser().parse_args(argv)
+    command = shlex.join(["flume", *(sys.argv[1:] if argv is None else argv)])
+
+    def call():
+        _check_args(args)
+        return args.func(args)
+    return handled(call, command)
+
+
+def handled(call, command: str) -> int:
     """The one top-level handler: a project error -> its message, exit 2; a LIGGGHTS failure
-    -> its error line and run directory, exit 3; SIGINT/SIGTERM -> how to resume, exit
-    130/143; anything else is a bug and keeps its traceback."""
+    -> its error line and run directory, exit 3; SIGINT/SIGTERM -> what finished and how to
+    resume, exit 130/143; anything else is a bug and keeps its traceback."""
     from .interrupts import EXIT_CODES, handle_signals
 
-    args = build_parser().parse_args(argv)
     _setup_logging()
     try:
         with handle_signals():
-            _check_args(args)
-            return args.func(args)
+            return call()
     except Interrupted as err:
         done = ""
         if getattr(err, "total", None) is not None:
             done = f" {err.finished} of {err.total} runs finished and are kept;"
-        command = shlex.join(["flume", *(sys.argv[1:] if argv is None else argv)])
         print(f"flume: interrupted by {err.signal_name}:{done} the run(s) in progress were "
               f"stopped; to resume, run again: {command}", file=sys.stderr)
         return EXIT_CODES.get(err.signum, 130)

@@ -35,8 +35,10 @@ class LineProgress:
             return
         now = time.monotonic()
         if force or now - self._last >= self.every_s:
-            self._last = now
-            print(self._line(), file=self.file, flush=True)
+            line = self._line()
+            if line != getattr(self, "_printed", None):
+                self._last, self._printed = now, line
+                print(line, file=self.file, flush=True)
 
     def update(self, k: float = 1) -> None:
         self.n += k

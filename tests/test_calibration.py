@@ -140,9 +140,12 @@ def test_spheres_get_their_own_calibration_and_an_explicit_contact_wins(calibrat
     assert own.to_params() != clumps.to_params()
 
 
-def test_without_the_file_flume_runs_use_table_6(tmp_path, monkeypatch):
+def test_without_the_file_a_flume_run_is_an_error_and_table_6_a_choice(tmp_path, monkeypatch):
+    # issue 13: an absent calibration no longer falls back to Table 6 silently
     monkeypatch.setattr(cal, "CALIBRATED_PATH", tmp_path / "absent.toml")
-    assert Scenario().contact == ContactModel()
+    with pytest.raises(FlumeInputError, match=r"absent.toml: no calibration of clumps"):
+        Scenario()
+    assert Scenario(contact=ContactModel()).contact == ContactModel()
 
 
 def test_a_malformed_calibrated_file_is_a_clear_error(tmp_path, monkeypatch):
