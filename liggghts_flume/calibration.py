@@ -236,10 +236,11 @@ def default_workers() -> int:
 def run_parallel(fn, items: list, *, workers: int | None = None, desc: str = "runs") -> list:
     """``[fn(item) for item in items]`` in a process pool (spawned workers), with a progress
     bar; results in the order of ``items``.  A failing item raises here (the others finish)."""
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-    from multiprocessing import get_context
+    from concurrent.futures import as_completed
 
     from tqdm.auto import tqdm
+
+    from .interrupts import call_in_worker, spawn_pool, stop_pool
 
     workers = check_int("workers", workers if workers is not None else default_workers(), 1, 256)
     results = [None] * len(items)
@@ -250,18 +251,23 @@ def run_parallel(fn, items: list, *, workers: int | None = None, desc: str = "ru
                 results[i] = fn(item)
                 bar.update()
             return results
-        with ProcessPoolExecutor(max_workers=min(workers, len(items)),
-                                 mp_context=get_context("spawn")) as pool:
-            futures = {pool.submit(fn, item): i for i, item in enumerate(items)}
+        # interrupts.spawn_pool/stop_pool: on SIGINT/SIGTERM the workers stop their LIGGGHTS
+        pool = spawn_pool(min(workers, len(items)))
+        try:
+            futures = {pool.submit(call_in_worker, fn, item): i for i, item in enumerate(items)}
             errors = []
             for fut in as_completed(futures):
                 try:
                     results[futures[fut]] = fut.result()
-                except BaseException as err:        # re-raised below, after the others
+                except Exception as err:            # re-raised below, after the others
                     errors.append(err)
                 bar.update()
-            if errors:
-                raise errors[0]
+        except BaseException:
+            stop_pool(pool)
+            raise
+        pool.shutdown(wait=True)
+        if errors:
+            raise errors[0]
         return results
     finally:
         bar.close()

@@ -402,3 +402,20 @@ def test_api_bad_input(case_id, call, first, sandbox):
 
 def test_the_matrix_has_at_least_60_cases():
     assert len(CLI) + len(API) >= 60
+
+
+def test_a_corrupt_packing_cache_entry_is_packed_again_with_a_warning(sandbox, capsys):
+    # issue 13: a truncated pickle in the cache broke every clump command until deleted
+    assert main(["stones", "--cluster", "C1"]) == 0
+    table = capsys.readouterr().out
+    entries = sorted((sandbox / "cache").glob("packing-*.pkl"))
+    assert entries
+    for e in entries:
+        e.write_bytes(e.read_bytes()[:40])
+    from liggghts_flume.rocks import cluster
+    cluster._PACK_CACHE.clear()                   # as a new process
+    assert main(["stones", "--cluster", "C1"]) == 0
+    out = capsys.readouterr()
+    assert out.out == table                       # the same templates
+    assert out.err.startswith("flume: warning: packing cache entry ")
+    assert re.search(r"is unreadable \(\w+\): packing again", out.err)

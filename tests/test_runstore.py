@@ -171,3 +171,26 @@ def test_store_check_and_clean(store, capsys):
     assert left == {ok.path.name, running, other_host, ".features"}
     assert main(["store", "check", "--store", str(root)]) == 0
     assert store.run("flume", {"x": 1}, produce).path == ok.path and produce.calls == 2
+
+
+@pytest.mark.liggghts
+@pytest.mark.skipif(__import__("shutil").which("liggghts") is None,
+                    reason="LIGGGHTS not installed (make system-deps)")
+def test_a_damaged_real_run_is_run_again_to_the_same_bytes(tmp_path, caplog, monkeypatch):
+    """The issue's reproduction with LIGGGHTS: forces.txt cut at a line boundary is not read
+    (it reported 0.0 N with exit 0); the run is made again, byte-identical (same seed)."""
+    from liggghts_flume.experiments.flume import run_flume
+
+    from .tiny_campaign import scenarios
+
+    monkeypatch.setenv("LIGGGHTS_FLUME_CACHE", str(tmp_path / "cache"))
+    scenario, store = scenarios(1)[0], RunStore(tmp_path / "runs")
+    first = run_flume(scenario, store=store, progress=False)
+    forces = first.path / "forces.txt"
+    original = forces.read_bytes()
+    lines = original.splitlines(keepends=True)
+    forces.write_bytes(b"".join(lines[: len(lines) // 2]))
+    with caplog.at_level(logging.WARNING, logger="liggghts_flume"):
+        again = run_flume(scenario, store=store, progress=False)
+    assert again.path == first.path and forces.read_bytes() == original
+    assert f"run {first.path} is damaged: forces.txt differs" in caplog.messages[-1]

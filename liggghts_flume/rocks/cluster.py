@@ -15,6 +15,7 @@ Both representations share the stones, templates and counts: "clumps" packs each
 from __future__ import annotations
 
 import hashlib
+import logging
 import os
 import pickle
 
@@ -146,9 +147,19 @@ def _packing(shape: RockShape, n_spheres, min_radius_ratio, overlap, resolution,
         digest = hashlib.sha256(repr(key).encode()).hexdigest()[:24]
         path = cache / f"packing-{digest}.pkl"
         if path.exists():
-            with open(path, "rb") as f:
-                _PACK_CACHE[key] = pickle.load(f)
-            return _PACK_CACHE[key]
+            try:
+                with open(path, "rb") as f:
+                    packing = pickle.load(f)
+                if not isinstance(packing, Packing):
+                    raise TypeError(type(packing).__name__)
+                _PACK_CACHE[key] = packing
+                return packing
+            except Exception as err:      # noqa: BLE001 - any unreadable entry: pack again
+                # A cache entry only: packing again gives the same spheres (it is
+                # deterministic); the entry is replaced below.  Said, not silent.
+                logging.getLogger("liggghts_flume").warning(
+                    "packing cache entry %s is unreadable (%s): packing again", path,
+                    type(err).__name__)
     packing = pack_spheres(shape.mesh, n_spheres, min_radius_ratio, overlap, resolution, match_volume)
     _PACK_CACHE[key] = packing
     if path is not None:
