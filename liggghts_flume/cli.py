@@ -200,10 +200,13 @@ def _campaign_from_runs(a, model) -> int:
     path = Path(a.from_runs)
     if not path.exists():
         raise ReadError(f"{path}: no runs.csv")
+    from .runstore import inspect_run
+
     dirs = pd.read_csv(path)["run_dir"].tolist()
-    missing = [d for d in dirs if not (Path(d) / "manifest.json").exists()]
-    if missing:
-        raise ReadError(f"{len(missing)} runs of {path} are not in this store, e.g. {missing[0]}")
+    broken = [(d, problem) for d in dirs if (problem := inspect_run(Path(d))[0]) is not None]
+    if broken:
+        raise ReadError(f"{len(broken)} runs of {path} are missing, unfinished or damaged, e.g. "
+                        f"{broken[0][0]}: {broken[0][1]}")
     rows = [dict(run_row(d, model.pad), run_dir=d) for d in dirs]
     extra = {"model": model.label(), "model_source": model.source,
              "pad_model": model.pad.describe(), "model_contact": model.contact,

@@ -118,3 +118,16 @@ def test_one_particle_frame_is_the_nearest_frame_of_the_whole_dump(finished):
     expected = every[every["t_s"] == times[2]].reset_index(drop=True)
     assert frame["t_s"].nunique() == 1 and frame["t_s"].iloc[0] == times[2]
     np.testing.assert_array_equal(frame.to_numpy(), expected.to_numpy())
+
+
+def test_a_reduced_run_is_not_printed_beside_the_full_clusters_lab_value(finished, tmp_path,
+                                                                          capsys):
+    # issue 13: a 6-stone run printed Table 2's value of the 53-stone cluster beside its own
+    from liggghts_flume.cli import main
+
+    _, _, record, _ = finished
+    assert main(["plot", str(record.path), "--out", str(tmp_path / "report")]) == 0
+    line = capsys.readouterr().out.splitlines()[0]
+    assert line.startswith("impact force on the wall (sensed): ")
+    assert "a reduced cluster of 6 stones: no lab value to compare" in line
+    assert "measured" not in line
