@@ -226,7 +226,6 @@ def _campaign_from_runs(a, model) -> int:
 def cmd_campaign(a) -> int:
     from .campaign import (CampaignFailed, DaskExecutor, LocalPool, paper_grid, run_campaign,
                            small_grid)
-
     from .campaign.execute import check_scheduler
     from .contact import ContactModel
     from .runstore import RunStore
@@ -239,6 +238,14 @@ def cmd_campaign(a) -> int:
 
     model = load_model(a.model)
     if a.from_runs:
+        # the runs exist: options that choose or make runs do nothing here
+        for flag, used in (("--contact", a.contact != "calibrated"),
+                           ("--calibration", a.calibration is not None),
+                           ("--seeds", a.seeds is not None), ("--small", a.small),
+                           ("--workers", a.workers is not None), ("--scheduler", a.scheduler)):
+            if used:
+                raise FlumeInputError(flag, getattr(a, flag[2:]), "not with --from-runs (the "
+                                      "runs of runs.csv are read, none is made)")
         return _campaign_from_runs(a, model)
     seeds = a.seeds if a.seeds is not None else (2 if a.small else 3)
     if a.contact == "calibrated" and a.calibration is None:
@@ -491,7 +498,6 @@ def _export(run_dir, out, every, model) -> None:
 
 def cmd_export(a) -> int:
     from .models import load_model
-
     from .runstore import read_record
 
     run_dir = Path(a.run_dir)
@@ -525,6 +531,11 @@ def cmd_criticize(a) -> int:
     from .diagnosis import features as F
     from .diagnosis.round2 import criticize
 
+    for flag, used in (("--variant", a.variant), ("--from-store", a.from_store),
+                       ("--workers", a.workers is not None)):
+        if used and not a.rerun:
+            raise FlumeInputError(flag, getattr(a, flag[2:].replace("-", "_")),
+                                  "only with --rerun (without it the features table is read)")
     if a.rerun:
         from .diagnosis.variants import (ensure_runs, finished_flume_runs, parse_variants,
                                          variant_scenarios)

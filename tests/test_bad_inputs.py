@@ -143,6 +143,8 @@ CLI = [
     ("campaign-store-under-file", ["campaign", "--small", "--store", "{a_file}/r"], 2, E + r"--store=.*writable"),
     ("campaign-from-runs-missing", ["campaign", "--from-runs", "{tmp}/nosuch.csv"], 2,
      E + r".*nosuch.csv"),
+    ("campaign-from-runs-seeds", ["campaign", "--from-runs", "{tmp}/r.csv", "--seeds", "2"], 2,
+     E + r"--seeds=2 is not allowed: not with --from-runs"),
     ("campaign-model-unknown", ["campaign", "--small", "--model", "nosuch"], 2, E + r"model='nosuch'"),
     ("campaign-calibration-mistyped", ["campaign", "--small", "--calibration", "{mistyped.toml}"],
      2, E + r".*mistyped.toml: line \d+"),
@@ -175,6 +177,10 @@ CLI = [
                                     "{tmp}/c"], 2, E + r".*nosuch.csv.gz"),
     ("criticize-bootstrap-0", ["criticize", "--bootstrap", "0", "--out", "{tmp}/c"], 2,
      E + r"--bootstrap=0 is not allowed"),
+    ("criticize-variant-without-rerun", ["criticize", "--variant", "runout_friction=0.7", "--out",
+                                         "{tmp}/c"], 2, E + r"--variant=.*only with --rerun"),
+    ("criticize-from-store-without-rerun", ["criticize", "--from-store", "--out", "{tmp}/c"], 2,
+     E + r"--from-store=True is not allowed: only with --rerun"),
     ("criticize-out-under-file", ["criticize", "--out", "{a_file}/c"], 2, E + r"--out=.*writable"),
     ("calibrate-workers-0", ["calibrate", "drop", "--quick", "--workers", "0", "--out", "{tmp}/c"],
      2, E + r"--workers=0 is not allowed"),
@@ -406,7 +412,8 @@ def test_the_matrix_has_at_least_60_cases():
 
 def test_a_corrupt_packing_cache_entry_is_packed_again_with_a_warning(sandbox, capsys):
     # issue 13: a truncated pickle in the cache broke every clump command until deleted
-    assert main(["stones", "--cluster", "C1"]) == 0
+    args = ["stones", "--cluster", "C1", "--spheres-per-clump", "4"]    # a quicker packing
+    assert main(args) == 0
     table = capsys.readouterr().out
     entries = sorted((sandbox / "cache").glob("packing-*.pkl"))
     assert entries
@@ -414,8 +421,35 @@ def test_a_corrupt_packing_cache_entry_is_packed_again_with_a_warning(sandbox, c
         e.write_bytes(e.read_bytes()[:40])
     from liggghts_flume.rocks import cluster
     cluster._PACK_CACHE.clear()                   # as a new process
-    assert main(["stones", "--cluster", "C1"]) == 0
+    assert main(args) == 0
     out = capsys.readouterr()
     assert out.out == table                       # the same templates
     assert out.err.startswith("flume: warning: packing cache entry ")
     assert re.search(r"is unreadable \(\w+\): packing again", out.err)
+
+
+# --- the top-level handler: a solver failure, a bug ------------------------------------
+
+@pytest.mark.liggghts
+@pytest.mark.skipif(__import__("shutil").which("liggghts") is None,
+                    reason="LIGGGHTS not installed (make system-deps)")
+def test_a_liggghts_failure_is_its_error_line_and_run_directory(tmp_path, capsys):
+    from liggghts_flume.cli import handled
+    from liggghts_flume.runner import execute
+
+    (tmp_path / "in.liggghts").write_text("units si\nthis_is_not_a_command 1 2\n")
+    assert handled(lambda: execute(tmp_path), "flume test") == 3
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1
+    assert re.match(r"^flume: LIGGGHTS failed: ERROR: .*this_is_not_a_command", err[0]), err[0]
+    assert err[0].endswith(f"(run directory: {tmp_path})")
+
+
+def test_anything_else_is_a_bug_and_keeps_its_traceback(capsys):
+    from liggghts_flume.cli import handled
+
+    with pytest.raises(ZeroDivisionError):
+        handled(lambda: 1 / 0, "flume test")
+    with pytest.raises(KeyError):                 # not a user error: no "flume: error:" line
+        handled(lambda: {}["x"], "flume test")
+    assert capsys.readouterr().err == ""

@@ -64,12 +64,14 @@ def _liggghts_running(mark) -> bool:
     return any("liggghts" in cmd and "-in" in cmd for _, cmd in _marked(mark))
 
 
-def _interrupt(tmp_path, send, *, session=False):
-    """Start 3 runs, wait until the first finished and the second's LIGGGHTS runs, ``send``."""
+def _interrupt(tmp_path, send, *, session=False, after_first=True):
+    """Start 3 runs, wait until the first finished (``after_first``) and a LIGGGHTS runs,
+    ``send``."""
     mark = uuid.uuid4().hex
     proc = _start(tmp_path, 3, mark, session=session)
     try:
-        _wait_for(lambda: _finished_rows(tmp_path) >= 1, 300, "the first run to finish")
+        if after_first:
+            _wait_for(lambda: _finished_rows(tmp_path) >= 1, 300, "the first run to finish")
         _wait_for(lambda: _liggghts_running(mark), 120, "the second run's LIGGGHTS")
         send(proc)
         out, err = proc.communicate(timeout=120)
@@ -107,18 +109,16 @@ def test_sigterm_stops_everything_and_the_resume_reuses_what_finished(tmp_path):
 
 def test_ctrl_c_in_a_terminal_stops_everything(tmp_path):
     # a terminal's Ctrl-C: SIGINT to the whole foreground process group (the workers too)
-    code, _, err = _interrupt(tmp_path, lambda p: os.killpg(p.pid, signal.SIGINT), session=True)
+    code, _, err = _interrupt(tmp_path, lambda p: os.killpg(p.pid, signal.SIGINT), session=True,
+                              after_first=False)
     assert code == 130, err
-    assert err.strip().splitlines()[-1].startswith("flume: interrupted by SIGINT: 1 of 3 runs")
+    assert err.strip().splitlines()[-1].startswith("flume: interrupted by SIGINT: 0 of 3 runs")
     assert "Traceback" not in err
 
 
 def test_sigkill_of_the_campaign_leaves_no_orphan(tmp_path):
     # no chance to clean up: the workers and LIGGGHTS die with it (PR_SET_PDEATHSIG)
-    code, _, _ = _interrupt(tmp_path, lambda p: p.kill())
+    code, _, _ = _interrupt(tmp_path, lambda p: p.kill(), after_first=False)
     assert code == -signal.SIGKILL
-    # the worker is told by PR_SET_PDEATHSIG, stops its LIGGGHTS and removes its .tmp-*:
-    # the store holds the finished run and nothing else
-    from liggghts_flume.runstore import scan
-
-    assert [e.status for e in scan(tmp_path / "runs")] == ["ok"]
+    # the worker is told by PR_SET_PDEATHSIG, stops its LIGGGHTS and removes its .tmp-*
+    assert not list((tmp_path / "runs").iterdir())
