@@ -203,6 +203,11 @@ class DaskExecutor:
                     yield futures[f], None, f.exception()
                 else:
                     yield futures[f], f.result(), None
+        except BaseException:
+            # an interrupt: the queued runs do not start (a run already in a worker thread
+            # finishes there: distributed cannot stop a thread)
+            client.cancel(list(futures), force=True)
+            raise
         finally:
             if own:
                 client.close()
