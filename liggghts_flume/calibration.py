@@ -238,13 +238,12 @@ def run_parallel(fn, items: list, *, workers: int | None = None, desc: str = "ru
     bar; results in the order of ``items``.  A failing item raises here (the others finish)."""
     from concurrent.futures import as_completed
 
-    from tqdm.auto import tqdm
-
     from .interrupts import call_in_worker, spawn_pool, stop_pool
+    from .progress import progress_bar
 
     workers = check_int("workers", workers if workers is not None else default_workers(), 1, 256)
     results = [None] * len(items)
-    bar = tqdm(total=len(items), desc=desc, unit="run")
+    bar = progress_bar(len(items), desc, "runs", "{l_bar}{bar}{r_bar}", fmt_n=lambda v: f"{v:.0f}")
     try:
         if workers == 1 or len(items) <= 1:
             for i, item in enumerate(items):

@@ -119,6 +119,7 @@ class Scenario:
     def replace(self, **changes) -> "Scenario":
         """A changed copy.  A default (calibrated) contact follows a change of shape."""
         if ("shape" in changes and "contact" not in changes
+                and self.contact.source.startswith(CALIBRATED_SOURCE)   # not Table 6 chosen
                 and self.contact == ContactModel.calibrated(self.shape)):
             changes["contact"] = None
         return dataclasses.replace(self, **changes)

@@ -145,7 +145,9 @@ def test_without_the_file_a_flume_run_is_an_error_and_table_6_a_choice(tmp_path,
     monkeypatch.setattr(cal, "CALIBRATED_PATH", tmp_path / "absent.toml")
     with pytest.raises(FlumeInputError, match=r"absent.toml: no calibration of clumps"):
         Scenario()
-    assert Scenario(contact=ContactModel()).contact == ContactModel()
+    table6 = Scenario(contact=ContactModel())
+    assert table6.contact == ContactModel()
+    assert table6.replace(shape="spheres").contact == ContactModel()   # a choice, kept
 
 
 def test_a_malformed_calibrated_file_is_a_clear_error(tmp_path, monkeypatch):
