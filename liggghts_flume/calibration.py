@@ -55,21 +55,9 @@ def read_calibrated(path: Path | str | None = None) -> dict:
 
 @lru_cache(maxsize=8)
 def _read_cached(path: str, mtime_ns: int, size: int) -> dict:
-    try:
-        data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as err:
-        raise ReadError(f"{path}: not valid TOML ({err})") from None
-    for shape in SHAPES:
-        sec = data.get(shape, {})
-        if not isinstance(sec, dict):
-            raise ReadError(f"{path}: [{shape}] is not a table")
-        for part, keys in (("drop", ("restitution", "damping_ratio", "no_tension")),
-                           ("heap", ("friction", "rolling_friction"))):
-            if part in sec:
-                missing = [k for k in keys if k not in sec[part]]
-                if missing:
-                    raise ReadError(f"{path}: [{shape}.{part}] lacks {', '.join(missing)}")
-    return data
+    from .calfile import load          # checked as a whole: file, line and key of a problem
+
+    return load(path)
 
 
 # What a calibration file is a calibration *of*: the contact law, the rolling-resistance model
@@ -319,32 +307,37 @@ def default_workers() -> int:
 def run_parallel(fn, items: list, *, workers: int | None = None, desc: str = "runs") -> list:
     """``[fn(item) for item in items]`` in a process pool (spawned workers), with a progress
     bar; results in the order of ``items``.  A failing item raises here (the others finish)."""
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-    from multiprocessing import get_context
+    from concurrent.futures import as_completed
 
-    from tqdm.auto import tqdm
+    from .interrupts import call_in_worker, spawn_pool, stop_pool
+    from .progress import progress_bar
 
     workers = check_int("workers", workers if workers is not None else default_workers(), 1, 256)
     results = [None] * len(items)
-    bar = tqdm(total=len(items), desc=desc, unit="run")
+    bar = progress_bar(len(items), desc, "runs", "{l_bar}{bar}{r_bar}", fmt_n=lambda v: f"{v:.0f}")
     try:
         if workers == 1 or len(items) <= 1:
             for i, item in enumerate(items):
                 results[i] = fn(item)
                 bar.update()
             return results
-        with ProcessPoolExecutor(max_workers=min(workers, len(items)),
-                                 mp_context=get_context("spawn")) as pool:
-            futures = {pool.submit(fn, item): i for i, item in enumerate(items)}
+        # interrupts.spawn_pool/stop_pool: on SIGINT/SIGTERM the workers stop their LIGGGHTS
+        pool = spawn_pool(min(workers, len(items)))
+        try:
+            futures = {pool.submit(call_in_worker, fn, item): i for i, item in enumerate(items)}
             errors = []
             for fut in as_completed(futures):
                 try:
                     results[futures[fut]] = fut.result()
-                except BaseException as err:        # re-raised below, after the others
+                except Exception as err:            # re-raised below, after the others
                     errors.append(err)
                 bar.update()
-            if errors:
-                raise errors[0]
+        except BaseException:
+            stop_pool(pool)
+            raise
+        pool.shutdown(wait=True)
+        if errors:
+            raise errors[0]
         return results
     finally:
         bar.close()
