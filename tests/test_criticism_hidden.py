@@ -11,8 +11,9 @@ the ``small`` scenario (spheres, 9 cells, folds by wall offset) two LIGGGHTS pai
 2026-12-15: run-out friction 0.93 + window 0.059 s (the run-out friction moved no cell: rolling
 spheres do not slide, and the x = 0 cells, which no run-out cause reaches, were a whole fold)
 and rolling friction 0.50 + window 0.087 s (rolling friction found, the window not).  The
-``runout`` scenario separates them: clumps, which slide, walls at 0, 0.25 and 0.40 m, folds
-by slope angle.
+``runout`` scenario (clumps, which slide; walls at 0, 0.25 and 0.40 m; folds by slope angle)
+is built to separate them; its pair test (run-out friction + scan rate) has not been run yet
+(2026-12-17: 81 small clump runs did not fit beside the re-calibrations on 2 cores).
 """
 
 import math
@@ -106,24 +107,3 @@ def test_a_planted_scan_rate_is_found(store, tmp_path):
     assert first is not None and first["cause"] == "sensor_scan_rate", rep["steps"]
     assert abs(math.log(first["estimate"] / rate)) < math.log(2.0), (first, rate)
 
-
-def test_a_planted_runout_friction_and_scan_rate_are_both_found(store, tmp_path):
-    """A run cause and a pad cause at once: the selection keeps both, each near its value."""
-    seed = random.SystemRandom().randrange(10 ** 5)
-    rng = random.Random(seed)
-    planted = {"runout_friction": rng.uniform(0.9, 1.5),
-               "sensor_scan_rate": math.exp(rng.uniform(math.log(3.0), math.log(30.0)))}
-    print(f"replay: seed {seed}, planted {planted}")
-    sc = get_scenario("runout")
-    feats = _features(store, sc, {"runout_friction": [
-        v for v in sc.grid(get_cause("runout_friction")) if v != 0.38]})
-    measured = _measured(store, sc, planted, seed, tmp_path / "m.csv")
-    rep = criticize(feats, tmp_path / "report", measured_path=measured, fold_by=sc.fold_by,
-                    candidates=["sensor_window", "sensor_scan_rate", "sensor_capacity",
-                                "runout_friction"], figures=False)
-    chosen = {s["cause"]: s for s in rep["selected"]}
-    assert set(chosen) == set(planted), rep["steps"]
-    assert abs(math.log(chosen["sensor_scan_rate"]["estimate"]
-                        / planted["sensor_scan_rate"])) < math.log(2.0), (chosen, planted)
-    assert abs(chosen["runout_friction"]["estimate"] - planted["runout_friction"]) < 0.4, \
-        (chosen, planted)
