@@ -3,6 +3,10 @@
     flume mesh   [scenario options] [--out meshes]     STL files of one flume
     flume stones [--cluster C1] [--shape clumps]       the cluster's templates and gradation
     flume run    [scenario options] [--out DIR]        one flume run, summary and figures
+    flume init   FILE                                  a commented scenario file (the paper's case)
+    flume run    FILE                                  the case of a scenario file
+    flume sweep  SWEEP.toml [--out DIR]                a base scenario, values to vary, seeds
+    flume chart  SWEEP_DIR [--force sensed|raw]        the design chart of a sweep
     flume plot   RUN_DIR [--out DIR]                   figures of a finished run
     flume demo   [--out results/demo]                  the default case end to end
     flume campaign [--small] [--workers N] [--scheduler ADDRESS] [--seeds 3] [--out DIR]
@@ -88,6 +92,18 @@ def cmd_run(a) -> int:
     from .models import load_model
     from .runstore import RunStore
 
+    if getattr(a, "file", None):
+        from .sweep.verbs import run_file
+
+        rc = run_file(a, _report)
+        if a.export:
+            from .runstore import read_record
+            from .scenario_file import load_scenario_file
+            from .sweep.run_file import run_scenario
+
+            sf = load_scenario_file(a.file)
+            _export(read_record(run_scenario(sf, a.store)).path, None, 1, sf.model)
+        return rc
     model = load_model(a.model)
     scenario = model.apply(_scenario(a))
     record = run_flume(scenario, store=RunStore(a.store))
@@ -265,6 +281,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_stones)
 
     p = sub.add_parser("run", help="run one flume case (reuses a finished run)")
+    p.add_argument("file", nargs="?", default=None,
+                   help="a scenario file (flume init writes one); instead of the flags")
     _scenario_args(p)
     p.add_argument("--out", default=None, help="report directory (default RUN_DIR/report)")
     p.set_defaults(func=cmd_run)
@@ -373,6 +391,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--version", type=int, default=1)
     p.add_argument("--out", default=None, help="file (default inputs/models/NAME.toml)")
     p.set_defaults(func=cmd_adopt)
+
+    from .sweep.verbs import add_parsers   # init, sweep, chart (scenario files, issue 17)
+
+    add_parsers(sub)
     return parser
 
 

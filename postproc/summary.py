@@ -46,9 +46,11 @@ def flume_summary(result: FlumeRunResult, wall_sensor: TactileSensor | None = No
     t = result.forces["t_s"].to_numpy()
     raw = result.normal_force("wall_pad")
     wall = result.sense("wall_pad", wall_sensor)
-    measured = measured_cell(p["cluster"], angle, offset, "wall")
+    # a cluster of a scenario file's own is a ClusterSpec (its parameters), Table 1's a name
+    cluster = p["cluster"] if isinstance(p["cluster"], str) else p["cluster"]["name"]
+    measured = measured_cell(cluster, angle, offset, "wall")
     out = {
-        "cluster": p["cluster"], "angle_deg": angle, "offset_m": offset, "shape": p["shape"],
+        "cluster": cluster, "angle_deg": angle, "offset_m": offset, "shape": p["shape"],
         "seed": p["seed"], "bed": p["flume"]["bed"],
         # the expected peak over the frame phase (postproc.pad_response), as the diagnosis
         "impact_force_N": round(result.expected_peak("wall_pad", wall_sensor), 3),
@@ -75,7 +77,7 @@ def flume_summary(result: FlumeRunResult, wall_sensor: TactileSensor | None = No
             loc = "toe" if pad.endswith("toe") else "wall"
             out[f"base_{loc}_force_N"] = round(result.expected_peak(pad, base_sensor), 3)
             out[f"base_{loc}_raw_peak_N"] = round(float(result.normal_force(pad).max()), 3)
-    base = measured_cell(p["cluster"], angle, offset, "base")
+    base = measured_cell(cluster, angle, offset, "base")
     if base is not None:
         out["base_measured_mean_N"], out["base_measured_sd_N"] = base
     return out

@@ -60,6 +60,11 @@ def stones_for(scenario: Scenario):
         spec = dataclasses.replace(spec, name=f"{spec.name}-{n}", n_stones=n,
                                    mass_kg=spec.mass_kg * n / spec.n_stones)
         extra = {"n_shapes": min(4, max(1, n // 2)), "size_classes": 1 if n < 8 else 2}
+    elif spec.n_stones < 12:
+        # a small cluster of a scenario file's own: as few templates as a reduced one (the
+        # default 4 shapes x 3 size classes need 12 stones)
+        n = spec.n_stones
+        extra = {"n_shapes": min(4, max(1, n // 2)), "size_classes": 1 if n < 8 else 2}
     cluster = build_cluster(spec, scenario.shape, seed=scenario.seed,
                             spheres_per_clump=scenario.spheres_per_clump, **extra)
     return cluster, sorted(cluster.templates, key=lambda t: -t.mass_kg)
@@ -220,8 +225,14 @@ def check_flume_outputs(run_dir: Path, facts: dict, screen: str) -> dict:
 
 
 def run_flume(scenario: Scenario, *, store: RunStore | None = None,
-              profile: Profile | None = None, progress: bool = True) -> RunRecord:
-    """The finished run of ``scenario`` (from the store, or run now)."""
+              profile: Profile | None = None, progress: bool = True,
+              extra_files: dict[str, str] | None = None,
+              extra_manifest: dict | None = None) -> RunRecord:
+    """The finished run of ``scenario`` (from the store, or run now).
+
+    ``extra_files`` (name -> text) are written into a new run's directory and
+    ``extra_manifest`` is added to its manifest (a scenario file's text: see
+    scenario_file.py); neither is part of the run key, and a reused run keeps its own."""
     store = store or RunStore("runs")
     profile = profile or Profile()
     version = liggghts_version(profile.binary)
@@ -236,7 +247,10 @@ def run_flume(scenario: Scenario, *, store: RunStore | None = None,
                          time_columns={"v_t_settle": 0.0, "v_t_release": c.settle_time_s},
                          description=scenario.label + " (settle, then release)")
         checked = check_flume_outputs(tmp, facts, screen)
-        return {"liggghts_version": version, "seed": scenario.seed, **facts, **checked}
+        for name, text in (extra_files or {}).items():
+            (tmp / name).write_text(text)
+        return {"liggghts_version": version, "seed": scenario.seed, **facts, **checked,
+                **(extra_manifest or {})}
 
     return store.run("flume", run_key(scenario), produce)
 

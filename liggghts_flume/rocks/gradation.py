@@ -129,6 +129,8 @@ def generate_stone_sizes(spec: ClusterSpec | str, seed: int = 1) -> np.ndarray:
     """
     spec = cluster_spec(spec)
     seed = check_int("seed", seed, 0)
+    if spec.stone_diameters_m is not None:      # the stones were given, not generated
+        return np.sort(np.asarray(spec.stone_diameters_m, dtype=float))
     rng = rng_for(seed, "gradation", spec.name)
     first = None
     for _ in range(_MAX_DRAWS if spec.n_stones >= 3 else 0):

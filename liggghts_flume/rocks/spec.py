@@ -45,6 +45,9 @@ class ClusterSpec:
     cc: float = 1.0
     table_volume_m3: float | None = None   # Table 1's volume (bulk, see module docstring)
     source: str = TABLE_1
+    # the stones themselves (volume-equivalent diameters, m), e.g. from a scenario file's CSV:
+    # then used as they are instead of generated (count, mass, Cu, Cc must be theirs)
+    stone_diameters_m: tuple[float, ...] | None = None
 
     def __post_init__(self):
         if not isinstance(self.name, str) or not self.name:
@@ -60,12 +63,26 @@ class ClusterSpec:
         set_("cc", check_positive("cc", self.cc))
         if self.table_volume_m3 is not None:
             set_("table_volume_m3", check_positive("table_volume_m3", self.table_volume_m3, "m^3"))
+        if self.stone_diameters_m is not None:
+            self._check_stones()
         d = self.mean_volume_diameter_m
         if not self.d_min_m < d < self.d_max_m:
             raise FlumeInputError(
                 "mass_kg", self.mass_kg,
                 f"a mass giving a mean stone of d_eq in ({self.d_min_m:g}, {self.d_max_m:g}) m for "
                 f"{self.n_stones} stones at {self.density_kg_m3:g} kg/m^3 (got d_eq = {d:.4g} m)")
+
+    def _check_stones(self) -> None:
+        d = tuple(float(check_positive("stone_diameters_m", v, "m")) for v in self.stone_diameters_m)
+        object.__setattr__(self, "stone_diameters_m", d)
+        if len(d) != self.n_stones:
+            raise FlumeInputError("n_stones", self.n_stones, f"{len(d)}: the stones given")
+        mass = self.density_kg_m3 * math.pi / 6.0 * sum(v ** 3 for v in d)
+        if not math.isclose(mass, self.mass_kg, rel_tol=1e-9):
+            raise FlumeInputError("mass_kg", self.mass_kg, f"{mass:.6g} kg: the stones given")
+        if min(d) < self.d_min_m or max(d) > self.d_max_m:
+            raise FlumeInputError("stone_diameters_m", f"{min(d):g}..{max(d):g}",
+                                  f"within [d_min_m, d_max_m] = [{self.d_min_m:g}, {self.d_max_m:g}] m")
 
     @property
     def solid_volume_m3(self) -> float:

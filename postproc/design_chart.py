@@ -1,0 +1,196 @@
+"""The design chart of a sweep: peak force on the wall against what was varied.
+
+One panel per charted variable (wall offset, slope angle, cluster mass when varied; else the
+first numeric varied key), one curve per series (each combination of the other varied keys):
+
+* the DEM's peak force, mean over seeds, with the seeds' min-max as a band;
+* a second, wider band: the model's measured error, exp(+-held-out log-RMSE) around the mean,
+  from the validation against Tables 2-3 (results/diagnosis/report.json, read, not copied);
+  drawn only when the sweep's pad model and shape are one the validation scored;
+* the hydrodynamic design formula F = alpha rho v^2 h w (liggghts_flume.design_formulas)
+  evaluated from the simulated flow at the wall, alpha 1.5 (Hungr et al. 1984) to 2.5
+  (Kwan 2012), as a hatched band, and the DEM wall force averaged over 50 ms (the formula's
+  like: a mean force, not an impact peak) as a dotted line.
+
+``force="sensed"`` charts what the tactile pad model reads (the quantity the validation
+scored); ``force="raw"`` the largest 20 kHz box-car force on the wall (what a stiff sensor or
+the structure itself would feel; never measured in the paper's lab).  The same numbers go to
+``design_chart.csv``; the caption to ``design_chart.md``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from liggghts_flume.errors import FlumeInputError, ReadError, check_choice
+from liggghts_flume.models import PadSettings
+
+REPORT = Path(__file__).resolve().parent.parent / "results" / "diagnosis" / "report.json"
+CHART_ORDER = ("wall.offset_m", "flume.slope_angle_deg", "cluster.mass_kg")
+FORCES = {"sensed": "sensed_peak_N", "raw": "raw_peak_N"}
+LABELS = {"wall.offset_m": "wall offset from the toe (m)",
+          "flume.slope_angle_deg": "slope angle (deg)", "cluster.mass_kg": "cluster mass (kg)"}
+
+
+def validation_band(pad: dict, shape: str, report_path: Path | str = REPORT) -> dict | None:
+    """The held-out log-RMSE of the validation for this pad model and shape, or None.
+
+    The criticism (report.json ``per_shape``) scored, per shape, the baseline pads and the
+    instantaneous scan at the rate it fitted; a pad it did not score has no measured error."""
+    path = Path(report_path)
+    if not path.exists():
+        raise ReadError(f"{path}: no criticism report (flume criticize writes it)")
+    per = json.loads(path.read_text()).get("per_shape", {}).get(shape)
+    if per is None:
+        return None
+    pad = PadSettings(**pad)
+    if pad == PadSettings():
+        v = per["baseline"]["heldout_log_rmse"]
+        what = "baseline pads (integrating 10 ms at 100 Hz)"
+    else:
+        rate = per.get("estimate", {}).get("sensor_scan_rate")
+        if rate is None or pad != PadSettings(frame="scan", rate_hz=float(rate)):
+            return None
+        v = per["heldout_log_rmse"]
+        what = f"pads scanning at {rate:g} frames/s"
+    return {"heldout_log_rmse": float(v), "factor": math.exp(float(v)), "what": what,
+            "shape": shape, "source": _rel(path)}
+
+
+def _rel(path: Path) -> str:
+    try:
+        return str(path.resolve().relative_to(REPORT.parent.parent.parent))
+    except ValueError:
+        return str(path)
+
+
+def chart_axes(runs: pd.DataFrame, varied: list[str]) -> list[str]:
+    xs = [k for k in CHART_ORDER if k in varied]
+    if not xs:
+        xs = [k for k in varied if pd.api.types.is_numeric_dtype(runs[k])][:1]
+    if not xs:
+        raise FlumeInputError("sweep", ", ".join(varied) or "nothing varied",
+                              "a sweep that varies a numeric key (e.g. wall.offset_m)")
+    return xs
+
+
+def chart_table(runs: pd.DataFrame, varied: list[str], force: str, band: dict | None) -> pd.DataFrame:
+    """One row per (panel, series, x): the numbers the chart draws."""
+    col = FORCES[check_choice("force", force, tuple(FORCES))]
+    out = []
+    for x in chart_axes(runs, varied):
+        others = [k for k in varied if k != x]
+        groups = runs.groupby(others, dropna=False) if others else [((), runs)]
+        for key, g in groups:
+            key = key if isinstance(key, tuple) else (key,)
+            series = ", ".join(f"{k} = {v}" for k, v in zip(others, key)) or "all"
+            for xv, cell in g.groupby(x):
+                f = cell[col].astype(float)
+                mean = float(f.mean())
+                row = {"panel": x, "series": series, "x": float(xv), "force": force,
+                       "n_seeds": int(len(cell)), "mean_N": mean, "min_N": float(f.min()),
+                       "max_N": float(f.max()),
+                       "error_band_lo_N": mean / band["factor"] if band else float("nan"),
+                       "error_band_hi_N": mean * band["factor"] if band else float("nan"),
+                       "formula_hungr1984_N": float(cell["formula_hungr1984_N"].mean()),
+                       "formula_kwan2012_N": float(cell["formula_kwan2012_N"].mean()),
+                       "dem_50ms_mean_peak_N": float(cell["wall_force_50ms_peak_N"].mean()),
+                       "raw_peak_mean_N": float(cell["raw_peak_N"].mean()),
+                       "flow_speed_m_s": float(cell["flow_speed_m_s"].mean()),
+                       "flow_depth_m": float(cell["flow_depth_m"].mean()),
+                       "flow_bulk_density_kg_m3": float(cell["flow_bulk_density_kg_m3"].mean()),
+                       "stones_reaching_wall": float(cell["stones_reaching_wall"].mean()),
+                       "ke_at_toe_J": float(cell["ke_at_toe_J"].mean()),
+                       "impulse_Ns": float(cell["impulse_Ns"].mean())}
+                out.append(row)
+    return pd.DataFrame(out)
+
+
+def caption(force: str, sweep: dict, band: dict | None, n_seeds: list[int]) -> str:
+    what = ("sensed peak: the wall pad as the tactile-pad model reads it, "
+            f"{sweep['sensor']} (model {sweep['model']})" if force == "sensed" else
+            "raw peak: the largest 20 kHz box-car normal force on the wall (no sensor model; "
+            "the laboratory never measured this quantity)")
+    seeds = f"{min(n_seeds)}" if min(n_seeds) == max(n_seeds) else f"{min(n_seeds)}-{max(n_seeds)}"
+    if band:
+        err = (f"Wider band: the model's measured error, x/÷ {band['factor']:.2f} "
+               f"(held-out log-RMSE {band['heldout_log_rmse']:.3f} against Tables 2-3, "
+               f"{band['shape']}, {band['what']}; {band['source']})")
+        if force == "raw":
+            err += "; it was measured on sensed peaks, and raw peaks may err more"
+    else:
+        err = ("No error band: the validation against Tables 2-3 scored no pad model and shape "
+               "like this sweep's")
+    return (f"Peak force on the wall, {what}. Line: mean over {seeds} seeds; shaded: the seeds' "
+            f"min-max. {err}. Hatched: the hydrodynamic formula F = alpha rho v^2 h w from the "
+            "simulated flow at the wall, alpha 1.5 (Hungr et al. 1984) to 2.5 (Kwan 2012, GEO "
+            "Report 270); dotted: the DEM wall force averaged over 50 ms (a mean force, the "
+            f"formula's like). Shape: {sweep['shape']}. DEM: LIGGGHTS 3.8, liggghts-flume.")
+
+
+def design_chart(sweep_dir: Path | str, out: Path | str | None = None, *, force: str = "sensed",
+                 report_path: Path | str = REPORT) -> dict:
+    """Draw the chart(s) of a sweep directory; write PNG, CSV and caption; return the paths."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from liggghts_flume.sweep.plan import read_sweep_dir
+
+    runs, sweep = read_sweep_dir(sweep_dir)
+    if runs.empty:
+        raise ReadError(f"{sweep_dir}: runs.csv has no finished runs")
+    out = Path(out) if out else Path(sweep_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    band = validation_band(sweep["pad"], sweep["shape"], report_path)
+    table = chart_table(runs, sweep["varied"], force, band)
+    panels = list(dict.fromkeys(table["panel"]))
+    fig, axes = plt.subplots(1, len(panels), figsize=(6.4 * len(panels), 5.4), squeeze=False)
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for ax, panel in zip(axes[0], panels):
+        t = table[table["panel"] == panel]
+        for i, (series, s) in enumerate(t.groupby("series", sort=False)):
+            c = colours[i % len(colours)]
+            s = s.sort_values("x")
+            lab = "" if series == "all" else f" ({series})"
+            if band:
+                ax.fill_between(s["x"], s["error_band_lo_N"], s["error_band_hi_N"], color=c,
+                                alpha=0.10, lw=0, label=f"model error band x/÷ {band['factor']:.2f}"
+                                f" (held out, Tables 2-3){lab}")
+            ax.fill_between(s["x"], s["min_N"], s["max_N"], color=c, alpha=0.35, lw=0,
+                            label=f"DEM seeds min-max{lab}")
+            ax.plot(s["x"], s["mean_N"], "o-", color=c, label=f"DEM {force} peak, mean{lab}")
+            ax.fill_between(s["x"], s["formula_hungr1984_N"], s["formula_kwan2012_N"],
+                            facecolor="none", edgecolor=c, hatch="//", lw=0.8,
+                            label=f"F = alpha rho v^2 h w, alpha 1.5-2.5{lab}")
+            ax.plot(s["x"], s["dem_50ms_mean_peak_N"], ":", color=c,
+                    label=f"DEM wall force, 50 ms mean, peak{lab}")
+        ax.set_yscale("log")
+        ax.set_xlabel(LABELS.get(panel, panel))
+        ax.set_ylabel(f"peak force on the wall (N), {force}")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=7, loc="best")
+    cap = caption(force, sweep, band, table["n_seeds"].tolist())
+    fig.suptitle(f"Design chart: {Path(sweep['sweep_file']).name}, {force} peak", fontsize=11)
+    fig.text(0.01, 0.005, _wrap(cap, 150 * len(panels)), fontsize=7, va="bottom", ha="left")
+    fig.tight_layout(rect=(0, 0.16 if len(panels) == 1 else 0.10, 1, 0.96))
+    png = out / f"design_chart_{force}.png"
+    fig.savefig(png, dpi=130)
+    plt.close(fig)
+    csv = out / f"design_chart_{force}.csv"
+    table.to_csv(csv, index=False, float_format="%.6g")
+    md = out / f"design_chart_{force}.md"
+    md.write_text(f"![design chart]({png.name})\n\n{cap}\n")
+    return {"png": png, "csv": csv, "caption": md, "band": band, "table": table}
+
+
+def _wrap(text: str, width: int) -> str:
+    import textwrap
+
+    return "\n".join(textwrap.wrap(text, width))
