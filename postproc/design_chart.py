@@ -117,8 +117,9 @@ def caption(force: str, sweep: dict, band: dict | None, n_seeds: list[int]) -> s
             "raw peak: the largest 20 kHz box-car normal force on the wall (no sensor model; "
             "the laboratory never measured this quantity)")
     seeds = f"{min(n_seeds)}" if min(n_seeds) == max(n_seeds) else f"{min(n_seeds)}-{max(n_seeds)}"
+    seeds += " seed" if max(n_seeds) == 1 else " seeds"
     if band:
-        err = (f"Wider band: the model's measured error, x/÷ {band['factor']:.2f} "
+        err = (f"Wider band: the model's measured error, ×/÷ {band['factor']:.2f} "
                f"(held-out log-RMSE {band['heldout_log_rmse']:.3f} against Tables 2-3, "
                f"{band['shape']}, {band['what']}; {band['source']})")
         if force == "raw":
@@ -126,7 +127,7 @@ def caption(force: str, sweep: dict, band: dict | None, n_seeds: list[int]) -> s
     else:
         err = ("No error band: the validation against Tables 2-3 scored no pad model and shape "
                "like this sweep's")
-    return (f"Peak force on the wall, {what}. Line: mean over {seeds} seeds; shaded: the seeds' "
+    return (f"Peak force on the wall, {what}. Line: mean over {seeds}; shaded: the seeds' "
             f"min-max. {err}. Hatched: the hydrodynamic formula F = alpha rho v^2 h w from the "
             "simulated flow at the wall, alpha 1.5 (Hungr et al. 1984) to 2.5 (Kwan 2012, GEO "
             "Report 270); dotted: the DEM wall force averaged over 50 ms (a mean force, the "
@@ -151,7 +152,7 @@ def design_chart(sweep_dir: Path | str, out: Path | str | None = None, *, force:
     band = validation_band(sweep["pad"], sweep["shape"], report_path)
     table = chart_table(runs, sweep["varied"], force, band)
     panels = list(dict.fromkeys(table["panel"]))
-    fig, axes = plt.subplots(1, len(panels), figsize=(6.4 * len(panels), 5.4), squeeze=False)
+    fig, axes = plt.subplots(1, len(panels), figsize=(8.0 * len(panels), 6.2), squeeze=False)
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for ax, panel in zip(axes[0], panels):
         t = table[table["panel"] == panel]
@@ -161,7 +162,7 @@ def design_chart(sweep_dir: Path | str, out: Path | str | None = None, *, force:
             lab = "" if series == "all" else f" ({series})"
             if band:
                 ax.fill_between(s["x"], s["error_band_lo_N"], s["error_band_hi_N"], color=c,
-                                alpha=0.10, lw=0, label=f"model error band x/÷ {band['factor']:.2f}"
+                                alpha=0.10, lw=0, label=f"model error band ×/÷ {band['factor']:.2f}"
                                 f" (held out, Tables 2-3){lab}")
             ax.fill_between(s["x"], s["min_N"], s["max_N"], color=c, alpha=0.35, lw=0,
                             label=f"DEM seeds min-max{lab}")
@@ -178,8 +179,8 @@ def design_chart(sweep_dir: Path | str, out: Path | str | None = None, *, force:
         ax.legend(fontsize=7, loc="best")
     cap = caption(force, sweep, band, table["n_seeds"].tolist())
     fig.suptitle(f"Design chart: {Path(sweep['sweep_file']).name}, {force} peak", fontsize=11)
-    fig.text(0.01, 0.005, _wrap(cap, 150 * len(panels)), fontsize=7, va="bottom", ha="left")
-    fig.tight_layout(rect=(0, 0.16 if len(panels) == 1 else 0.10, 1, 0.96))
+    fig.text(0.01, 0.005, _wrap(cap, 145 * len(panels)), fontsize=7, va="bottom", ha="left")
+    fig.tight_layout(rect=(0, 0.15 if len(panels) == 1 else 0.10, 1, 0.96))
     png = out / f"design_chart_{force}.png"
     fig.savefig(png, dpi=130)
     plt.close(fig)

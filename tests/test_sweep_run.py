@@ -1,0 +1,117 @@
+"""A small real sweep through `flume sweep`, `flume run RUN_DIR/scenario.toml` and `flume chart`.
+
+Four C1 stones as spheres on a 1.0 m chute at 30 deg (Table 6 contact, so that they roll: the
+calibrated rolling friction can stop so few stones short of a wall), the wall at 0.10 and
+0.30 m, one seed: two LIGGGHTS runs of about 10-20 s each.
+"""
+
+import json
+import math
+import shutil
+
+import pandas as pd
+import pytest
+
+from liggghts_flume.cli import main
+from liggghts_flume.runstore import read_record
+from postproc.design_chart import REPORT
+
+pytestmark = [pytest.mark.liggghts,
+              pytest.mark.skipif(shutil.which("liggghts") is None,
+                                 reason="LIGGGHTS not installed (make system-deps)")]
+
+BASE = """\
+[flume]
+slope_angle_deg = 30.0
+slope_length_m = 1.0
+[release]
+box_length_m = 0.3
+[pads]
+base_pad_length_m = 0.05
+[cluster]
+reduced_to = 4
+seed = 3
+[stones]
+shape = "spheres"
+[contact]
+base = "table6"
+[control]
+settle_time_s = 0.5
+max_time_s = 1.5
+min_time_s = 0.8
+quench_time_s = 0.3
+"""
+SWEEP = """\
+base = "base.toml"
+seeds = [3]
+[vary]
+"wall.offset_m" = [0.1, 0.3]
+"""
+
+
+@pytest.fixture(scope="module")
+def swept(tmp_path_factory):
+    d = tmp_path_factory.mktemp("sweep")
+    (d / "base.toml").write_text(BASE)
+    (d / "sweep.toml").write_text(SWEEP)
+    out, store = d / "out", d / "runs"
+    assert main(["sweep", str(d / "sweep.toml"), "--out", str(out), "--store", str(store),
+                 "--workers", "2"]) == 0
+    return d, out, store
+
+
+def test_one_tidy_row_per_run_with_what_the_wall_felt(swept):
+    _, out, _ = swept
+    runs = pd.read_csv(out / "runs.csv")
+    assert list(runs["wall.offset_m"]) == [0.1, 0.3]
+    assert (runs["n_stones"] == 4).all()
+    assert runs["cluster_mass_kg"].to_numpy() == pytest.approx(8.0 * 4 / 53, rel=1e-5)  # CSV: 6 digits
+    assert (runs["stones_reaching_wall"] >= 1).all()
+    assert (runs["raw_peak_N"] > 0).all() and (runs["impulse_Ns"] > 0).all()
+    # the stones need longer to reach the farther wall
+    near, far = runs["first_impact_s"]
+    assert 0 < near < far
+    # a peak is at least the 50 ms mean, which is at least the mean over the flow
+    assert (runs["raw_peak_N"] >= runs["wall_force_50ms_peak_N"]).all()
+    # the formula's inputs came from the flow at the wall
+    assert (runs["flow_speed_m_s"] > 0).all() and (runs["formula_kwan2012_N"] > 0).all()
+    assert runs["formula_kwan2012_N"].to_numpy() == pytest.approx(
+        runs["formula_hungr1984_N"].to_numpy() * 2.5 / 1.5, rel=1e-5)
+
+
+def test_a_sweep_resumes_and_a_run_repeats_from_its_scenario_file(swept, capsys):
+    d, out, store = swept
+    before = sorted(p.name for p in store.glob("flume-*"))
+    assert len(before) == 2
+    capsys.readouterr()
+    assert main(["sweep", str(d / "sweep.toml"), "--out", str(out), "--store", str(store),
+                 "--workers", "1"]) == 0
+    facts = json.loads((out / "sweep.json").read_text())
+    assert (facts["computed"], facts["reused"]) == (0, 2)
+    run_dir = store / before[0]
+    rec = read_record(run_dir)
+    assert "[cluster]" in rec.manifest["scenario_file"]["text"]
+    capsys.readouterr()
+    assert main(["run", str(run_dir / "scenario.toml"), "--store", str(store)]) == 0
+    assert f"run directory: {run_dir}" in capsys.readouterr().out
+    assert sorted(p.name for p in store.glob("flume-*")) == before
+
+
+def test_the_chart_draws_the_sweep_with_its_bands(swept, capsys):
+    _, out, _ = swept
+    assert main(["chart", str(out)]) == 0
+    assert (out / "design_chart_sensed.png").stat().st_size > 20000
+    table = pd.read_csv(out / "design_chart_sensed.csv")
+    runs = pd.read_csv(out / "runs.csv")
+    assert list(table["x"]) == [0.1, 0.3]
+    assert table["mean_N"].to_numpy() == pytest.approx(runs["sensed_peak_N"].to_numpy(), rel=1e-5)
+    # baseline pads, spheres: the band is the criticism's held-out log-RMSE of that model
+    rmse = json.loads(REPORT.read_text())["per_shape"]["spheres"]["baseline"]["heldout_log_rmse"]
+    assert (table["error_band_hi_N"] / table["mean_N"]).to_numpy() == pytest.approx(math.exp(rmse),
+                                                                                    rel=1e-5)
+    caption = (out / "design_chart_sensed.md").read_text()
+    assert "integrating 10 ms frames at 100 Hz" in caption and "Hungr" in caption
+    assert main(["chart", str(out), "--force", "raw"]) == 0
+    raw = pd.read_csv(out / "design_chart_raw.csv")
+    assert raw["mean_N"].to_numpy() == pytest.approx(runs["raw_peak_N"].to_numpy(), rel=1e-5)
+    assert "never measured" in (out / "design_chart_raw.md").read_text()
