@@ -9,7 +9,7 @@ STAMP   := $(VENV)/.installed
 SUDO    := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 APT     := DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get
 
-.PHONY: install system-deps demo test test-diagnosis test-slow meshes calibrate bench campaign campaign-small campaign-extended diagnose diagnose-rerun diagnose-round1 diagnose-small clean distclean
+.PHONY: install system-deps demo worked-example test test-diagnosis test-slow meshes calibrate bench campaign campaign-small campaign-extended diagnose diagnose-rerun diagnose-round1 diagnose-small clean distclean
 
 ## system-deps: LIGGGHTS (Debian's liggghts) and the GL/EGL libraries off-screen pyvista needs
 system-deps:
@@ -92,6 +92,13 @@ campaign: install
 ## campaign-extended: the same grid with the adopted model (inputs/models/extended-v1.toml)
 campaign-extended: install
 	$(FLUME) campaign --model extended-v1 --out results/campaign-extended
+
+## worked-example: docs/worked-example.md -- a 1.0 m barrier 0.5-2.0 m below a 40 deg slope, a
+##                 50 kg cluster of 200 spheres, 3 seeds (12 runs) -> results/worked-example/
+worked-example: install
+	$(FLUME) sweep docs/worked-example/sweep.toml --out results/worked-example
+	$(FLUME) chart results/worked-example
+	$(FLUME) chart results/worked-example --force raw
 
 ## campaign-small: 8 of those runs (C1, 45 deg, x = 0 and 0.40 m, both shapes, 2 seeds)
 campaign-small: install

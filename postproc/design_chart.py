@@ -79,8 +79,10 @@ def chart_axes(runs: pd.DataFrame, varied: list[str]) -> list[str]:
     return xs
 
 
-def chart_table(runs: pd.DataFrame, varied: list[str], force: str, band: dict | None) -> pd.DataFrame:
-    """One row per (panel, series, x): the numbers the chart draws."""
+def chart_table(runs: pd.DataFrame, varied: list[str], force: str,
+                bands: dict[str, dict | None]) -> pd.DataFrame:
+    """One row per (panel, series, x): the numbers the chart draws (``bands``: the
+    validation's error band of each shape, see :func:`validation_band`)."""
     col = FORCES[check_choice("force", force, tuple(FORCES))]
     out = []
     for x in chart_axes(runs, varied):
@@ -92,6 +94,7 @@ def chart_table(runs: pd.DataFrame, varied: list[str], force: str, band: dict | 
             for xv, cell in g.groupby(x):
                 f = cell[col].astype(float)
                 mean = float(f.mean())
+                band = bands.get(str(cell["shape"].iloc[0]))
                 row = {"panel": x, "series": series, "x": float(xv), "force": force,
                        "n_seeds": int(len(cell)), "mean_N": mean, "min_N": float(f.min()),
                        "max_N": float(f.max()),
@@ -111,22 +114,25 @@ def chart_table(runs: pd.DataFrame, varied: list[str], force: str, band: dict | 
     return pd.DataFrame(out)
 
 
-def caption(force: str, sweep: dict, band: dict | None, n_seeds: list[int]) -> str:
+def caption(force: str, sweep: dict, bands: dict[str, dict | None], n_seeds: list[int]) -> str:
     what = ("sensed peak: the wall pad as the tactile-pad model reads it, "
             f"{sweep['sensor']} (model {sweep['model']})" if force == "sensed" else
             "raw peak: the largest 20 kHz box-car normal force on the wall (no sensor model; "
             "the laboratory never measured this quantity)")
     seeds = f"{min(n_seeds)}" if min(n_seeds) == max(n_seeds) else f"{min(n_seeds)}-{max(n_seeds)}"
     seeds += " seed" if max(n_seeds) == 1 else " seeds"
-    if band:
-        err = (f"Wider band: the model's measured error, ×/÷ {band['factor']:.2f} "
-               f"(held-out log-RMSE {band['heldout_log_rmse']:.3f} against Tables 2-3, "
-               f"{band['shape']}, {band['what']}; {band['source']})")
-        if force == "raw":
-            err += "; it was measured on sensed peaks, and raw peaks may err more"
-    else:
-        err = ("No error band: the validation against Tables 2-3 scored no pad model and shape "
-               "like this sweep's")
+    parts = []
+    for shape, band in bands.items():
+        if band:
+            parts.append(f"×/÷ {band['factor']:.2f} for {shape} (held-out log-RMSE "
+                         f"{band['heldout_log_rmse']:.3f} against Tables 2-3, {band['what']}; "
+                         f"{band['source']})")
+        else:
+            parts.append(f"none for {shape} (the validation against Tables 2-3 scored no such "
+                         "pad model for this shape)")
+    err = "Wider band: the model's measured error, " + "; ".join(parts)
+    if force == "raw" and any(bands.values()):
+        err += "; it was measured on sensed peaks, and raw peaks may err more"
     return (f"Peak force on the wall, {what}. Line: mean over {seeds}; shaded: the seeds' "
             f"min-max. {err}. Hatched: the hydrodynamic formula F = alpha rho v^2 h w from the "
             "simulated flow at the wall, alpha 1.5 (Hungr et al. 1984) to 2.5 (Kwan 2012, GEO "
@@ -149,8 +155,9 @@ def design_chart(sweep_dir: Path | str, out: Path | str | None = None, *, force:
         raise ReadError(f"{sweep_dir}: runs.csv has no finished runs")
     out = Path(out) if out else Path(sweep_dir)
     out.mkdir(parents=True, exist_ok=True)
-    band = validation_band(sweep["pad"], sweep["shape"], report_path)
-    table = chart_table(runs, sweep["varied"], force, band)
+    bands = {sh: validation_band(sweep["pad"], sh, report_path)
+             for sh in sorted(runs["shape"].astype(str).unique())}
+    table = chart_table(runs, sweep["varied"], force, bands)
     panels = list(dict.fromkeys(table["panel"]))
     fig, axes = plt.subplots(1, len(panels), figsize=(8.0 * len(panels), 6.2), squeeze=False)
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
@@ -160,9 +167,10 @@ def design_chart(sweep_dir: Path | str, out: Path | str | None = None, *, force:
             c = colours[i % len(colours)]
             s = s.sort_values("x")
             lab = "" if series == "all" else f" ({series})"
-            if band:
+            if s["error_band_hi_N"].notna().all():
+                factor = float(s["error_band_hi_N"].iloc[0] / s["mean_N"].iloc[0])
                 ax.fill_between(s["x"], s["error_band_lo_N"], s["error_band_hi_N"], color=c,
-                                alpha=0.10, lw=0, label=f"model error band ×/÷ {band['factor']:.2f}"
+                                alpha=0.10, lw=0, label=f"model error band ×/÷ {factor:.2f}"
                                 f" (held out, Tables 2-3){lab}")
             ax.fill_between(s["x"], s["min_N"], s["max_N"], color=c, alpha=0.35, lw=0,
                             label=f"DEM seeds min-max{lab}")
@@ -177,7 +185,7 @@ def design_chart(sweep_dir: Path | str, out: Path | str | None = None, *, force:
         ax.set_ylabel(f"peak force on the wall (N), {force}")
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=7, loc="best")
-    cap = caption(force, sweep, band, table["n_seeds"].tolist())
+    cap = caption(force, sweep, bands, table["n_seeds"].tolist())
     fig.suptitle(f"Design chart: {Path(sweep['sweep_file']).name}, {force} peak", fontsize=11)
     fig.text(0.01, 0.005, _wrap(cap, 145 * len(panels)), fontsize=7, va="bottom", ha="left")
     fig.tight_layout(rect=(0, 0.15 if len(panels) == 1 else 0.10, 1, 0.96))
@@ -188,7 +196,7 @@ def design_chart(sweep_dir: Path | str, out: Path | str | None = None, *, force:
     table.to_csv(csv, index=False, float_format="%.6g")
     md = out / f"design_chart_{force}.md"
     md.write_text(f"![design chart]({png.name})\n\n{cap}\n")
-    return {"png": png, "csv": csv, "caption": md, "band": band, "table": table}
+    return {"png": png, "csv": csv, "caption": md, "bands": bands, "table": table}
 
 
 def _wrap(text: str, width: int) -> str:

@@ -134,8 +134,11 @@ def load_sweep(path: Path | str) -> SweepPlan:
                 sec, _, name = key.partition(".")
                 d.setdefault(sec, {})[name] = v
             d.setdefault("cluster", {})["seed"] = seed
-            sf = scenario_from_dict(d, where=f"{where}: case {i} ({_fmt(values)}) seed {seed}",
-                                    base_dir=base_dir)
+            label = f"case {i} ({_fmt(values)}) seed {seed}"
+            sf = scenario_from_dict(d, where=f"{where}: {label}", base_dir=base_dir)
+            # what a run's manifest embeds: the sweep file and this case, every value explicit
+            sf = dataclasses.replace(sf, path=path, text=f"# {label} of the sweep {path}\n"
+                                     + canonical_toml(sf))
             cases.append(SweepCase(i, values, seed, sf))
     return SweepPlan(path, text, base, dict(vary), combine, seeds, tuple(cases), dict(run))
 

@@ -101,9 +101,9 @@ def cmd_chart(a) -> int:
     from postproc.design_chart import design_chart
 
     res = design_chart(a.sweep_dir, a.out, force=a.force)
-    band = res["band"]
-    print(f"chart: {res['png']}; numbers: {res['csv']}; caption: {res['caption']}; "
-          + (f"error band x/÷ {band['factor']:.2f} (held-out log-RMSE "
-             f"{band['heldout_log_rmse']:.3f}, {band['source']})" if band else
-             "no validated error band for this pad model and shape"))
+    bands = "; ".join(
+        f"{shape}: error band ×/÷ {b['factor']:.2f} (held-out log-RMSE "
+        f"{b['heldout_log_rmse']:.3f}, {b['source']})" if b else
+        f"{shape}: no validated error band for this pad model" for shape, b in res["bands"].items())
+    print(f"chart: {res['png']}; numbers: {res['csv']}; caption: {res['caption']}; {bands}")
     return 0
