@@ -109,6 +109,5 @@ class Scenario:
     @property
     def label(self) -> str:
         f = self.flume
-        cluster = self.cluster if isinstance(self.cluster, str) else self.cluster.name
-        return (f"{cluster} {self.shape} {f.slope_angle_deg:g} deg x={f.wall_offset_m:.2f} m "
+        return (f"{self.cluster} {self.shape} {f.slope_angle_deg:g} deg x={f.wall_offset_m:.2f} m "
                 f"seed {self.seed}")

@@ -84,6 +84,10 @@ class ClusterSpec:
             raise FlumeInputError("stone_diameters_m", f"{min(d):g}..{max(d):g}",
                                   f"within [d_min_m, d_max_m] = [{self.d_min_m:g}, {self.d_max_m:g}] m")
 
+    def __str__(self) -> str:
+        # a Scenario's label and a deck's title name a cluster; a file's own is named by its name
+        return self.name
+
     @property
     def solid_volume_m3(self) -> float:
         return self.mass_kg / self.density_kg_m3

@@ -26,6 +26,7 @@ import copy
 import dataclasses
 import itertools
 import json
+import os
 import time
 import tomllib
 from dataclasses import dataclass, field
@@ -210,7 +211,8 @@ def run_sweep(plan: SweepPlan, out: Path | str, *, store: Path | str | None = No
                              "error": f"{type(err).__name__}: {(str(err).splitlines() or [''])[0]}"})
         else:
             rows.append({"case": case.index, **case.values, "seed": case.seed,
-                         "shape": case.scenario_file.scenario.shape, **row})
+                         "shape": case.scenario_file.scenario.shape,
+                         **dict(row, run_dir=_display_path(row["run_dir"]))})
         write_csv_atomic(_table(rows, plan), out / "runs.csv")
     if bar is not None:
         bar.close()
@@ -232,6 +234,14 @@ def run_sweep(plan: SweepPlan, out: Path | str, *, store: Path | str | None = No
                            f"in {out / 'runs.csv'}):\n"
                            + "\n".join(f"  {f['label']}: {f['error']}" for f in failures))
     return facts
+
+
+def _display_path(path: str) -> str:
+    """Relative to the current directory (a committed table names no machine's paths)."""
+    try:
+        return os.path.relpath(path)
+    except ValueError:
+        return path
 
 
 def _table(rows: list[dict], plan: SweepPlan) -> pd.DataFrame:
