@@ -29,6 +29,7 @@ import pandas as pd
 
 from liggghts_flume.errors import FlumeInputError, ReadError, check_choice
 from liggghts_flume.models import PadSettings
+from liggghts_flume.scoring import FORCE_FLOOR_N
 
 REPORT = Path(__file__).resolve().parent.parent / "results" / "diagnosis" / "report.json"
 CHART_ORDER = ("wall.offset_m", "flume.slope_angle_deg", "cluster.mass_kg")
@@ -137,7 +138,8 @@ def caption(force: str, sweep: dict, bands: dict[str, dict | None], n_seeds: lis
             f"min-max. {err}. Hatched: the hydrodynamic formula F = alpha rho v^2 h w from the "
             "simulated flow at the wall, alpha 1.5 (Hungr et al. 1984) to 2.5 (Kwan 2012, GEO "
             "Report 270); dotted: the DEM wall force averaged over 50 ms (a mean force, the "
-            f"formula's like). Shape: {sweep['shape']}. DEM: LIGGGHTS 3.8, liggghts-flume.")
+            f"formula's like). Forces below {FORCE_FLOOR_N:g} N are drawn at {FORCE_FLOOR_N:g} N (the "
+            f"validation's floor). Shape: {sweep['shape']}. DEM: LIGGGHTS 3.8, liggghts-flume.")
 
 
 def design_chart(sweep_dir: Path | str, out: Path | str | None = None, *, force: str = "sensed",
@@ -162,7 +164,11 @@ def design_chart(sweep_dir: Path | str, out: Path | str | None = None, *, force:
     fig, axes = plt.subplots(1, len(panels), figsize=(8.0 * len(panels), 6.2), squeeze=False)
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for ax, panel in zip(axes[0], panels):
-        t = table[table["panel"] == panel]
+        # forces below the validation's floor (scoring.py) are drawn at it: the log of 0 is
+        # undefined and a pad resolves no less; the CSV keeps the values
+        t = table[table["panel"] == panel].copy()
+        value_cols = [c for c in t.columns if c.endswith("_N")]
+        t[value_cols] = t[value_cols].clip(lower=FORCE_FLOOR_N)
         for i, (series, s) in enumerate(t.groupby("series", sort=False)):
             c = colours[i % len(colours)]
             s = s.sort_values("x")
@@ -181,6 +187,7 @@ def design_chart(sweep_dir: Path | str, out: Path | str | None = None, *, force:
             ax.plot(s["x"], s["dem_50ms_mean_peak_N"], ":", color=c,
                     label=f"DEM wall force, 50 ms mean, peak{lab}")
         ax.set_yscale("log")
+        ax.set_ylim(bottom=0.8 * FORCE_FLOOR_N)
         ax.set_xlabel(LABELS.get(panel, panel))
         ax.set_ylabel(f"peak force on the wall (N), {force}")
         ax.grid(True, which="both", alpha=0.3)
