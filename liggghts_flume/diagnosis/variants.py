@@ -11,7 +11,7 @@ from tqdm import tqdm
 
 from ..campaign.execute import LocalPool, run_or_retry
 from ..campaign.grid import ANGLES_DEG, CLUSTERS, OFFSETS_M, cell_scenario
-from ..errors import FlumeInputError, SolverFailed
+from ..errors import DamagedRun, FlumeInputError
 from ..runstore import MANIFEST, RunStore
 from ..scenario import Scenario
 from .causes import get_cause
@@ -90,16 +90,16 @@ def finished_flume_runs(store_root: str = "runs", *, paper_only: bool = False) -
     directory without one is unfinished and skipped).  ``paper_only``: only runs of the
     paper's set-up (its flume at any angle and offset, whole clusters, the default run
     control), as the criticism of Tables 2-3 reads them; a reduced test run is left out."""
+    from ..runstore import inspect_run
+
     root = Path(store_root)
     out = []
     for d in sorted(root.glob("flume-*")):
-        m = d / MANIFEST
-        if not m.exists():
+        if not (d / MANIFEST).exists():
             continue
-        try:
-            manifest = json.loads(m.read_text())
-        except json.JSONDecodeError:
-            raise SolverFailed(f"corrupt manifest in {d}", d) from None
+        problem, manifest = inspect_run(d)     # its files as they were when it finished
+        if problem is not None:
+            raise DamagedRun(d, f"{problem} (flume store check lists the broken runs)")
         if manifest.get("kind") != "flume":
             continue
         if paper_only and not is_paper_setup(manifest.get("parameters") or {}):
