@@ -216,3 +216,20 @@ def test_hydrodynamic_formula_in_both_spellings():
     assert hydrodynamic_force_from_flux_N(1.5, 120.0, 9.0) == pytest.approx(1620.0)
     with pytest.raises(FlumeInputError):
         hydrodynamic_force_N(0.0, 2000.0, 3.0, 0.1, 0.6)
+
+
+@pytest.mark.parametrize("verb", ["init", "sweep", "chart"])
+def test_the_new_verbs_have_help(verb, capsys):
+    with pytest.raises(SystemExit) as exit_:
+        main([verb, "--help"])
+    assert exit_.value.code == 0
+    assert "usage: flume" in capsys.readouterr().out
+
+
+def test_the_worked_example_files_are_valid():
+    plan = load_sweep(Path(__file__).resolve().parent.parent / "docs" / "worked-example"
+                      / "sweep.toml")
+    assert len(plan.cases) == 12
+    s = plan.cases[0].scenario_file.scenario
+    assert (s.flume.slope_angle_deg, s.flume.wall_height_m, s.cluster.n_stones,
+            s.cluster.mass_kg) == (40.0, 1.0, 200, 50.0)
