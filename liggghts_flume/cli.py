@@ -491,12 +491,16 @@ def cmd_criticize(a) -> int:
         df = F.read_features(a.features)
         new = [r for r in finished_flume_runs(a.merge_store, paper_only=True)
                if _run_key(r) not in set(df["run_key"])]
+        n_new = 0
         if new:
             add = F.collect_features(new, workers=a.workers,
                                      cache_dir=Path(a.merge_store) / ".features")
+            add = F.new_runs_only(df, add)     # a re-run of a run already in the table: once
+            n_new = add["run_key"].nunique()
             F.write_features(F.with_model_columns(pd.concat([df, add], ignore_index=True)),
                              a.features)
-        print(f"features: {len(new)} runs of {a.merge_store} added -> {a.features}")
+        print(f"features: {n_new} runs of {a.merge_store} added ({len(new) - n_new} already "
+              f"in the table under another key) -> {a.features}")
     df = F.read_features(a.features)
     rep = criticize(df, a.out, measured_path=a.measured, n_boot=a.bootstrap)
     path = " -> ".join(["baseline"] + [s["cause"] for s in rep["selected"]])

@@ -206,6 +206,28 @@ def read_features(path: Path | str) -> pd.DataFrame:
     return df
 
 
+# what makes two runs the same run: their configuration and model, not their key (a key
+# also hashes the code's version, so a re-run of the same deck gets a new one)
+SAME_RUN = ("cluster", "angle_deg", "offset_m", "shape", "seed", "bed", *RUN_CAUSE_COLUMNS,
+            *MODEL_COLUMNS)
+
+
+def new_runs_only(table: pd.DataFrame, add: pd.DataFrame) -> pd.DataFrame:
+    """The rows of ``add`` whose run is not in ``table`` already (by ``SAME_RUN``)."""
+    table, add = with_model_columns(table), with_model_columns(add)
+
+    def ident(df):
+        runs = df.drop_duplicates("run_key")
+        cols = {c: runs[c].map(lambda v: v if isinstance(v, str) else
+                               (None if pd.isna(v) else float(f"{float(v):.6g}")))
+                for c in SAME_RUN}
+        return pd.Series(list(zip(*cols.values())), index=runs["run_key"])
+
+    have = set(ident(table))
+    keep = [k for k, v in ident(add).items() if v not in have]
+    return add[add["run_key"].isin(keep)]
+
+
 def with_model_columns(df: pd.DataFrame) -> pd.DataFrame:
     """``df`` with the columns added after it was written at their then-only values (a
     table of runs before the model choices and the pad stiffness were variables)."""
