@@ -100,9 +100,12 @@ class Scenario:
     control: RunControl = field(default_factory=RunControl)
 
     def __post_init__(self):
-        from .rocks.spec import CLUSTERS
+        from .rocks.spec import CLUSTERS, cluster_spec
 
-        check_choice("cluster", self.cluster, tuple(CLUSTERS))
+        from .rocks.spec import ClusterSpec
+
+        if not isinstance(self.cluster, ClusterSpec):   # a custom cluster (scenario files)
+            check_choice("cluster", self.cluster, tuple(CLUSTERS))
         check_choice("shape", self.shape, SHAPES)
         if self.contact is not None and not isinstance(self.contact, ContactModel):
             raise FlumeInputError("contact", type(self.contact).__name__, "a ContactModel or None")
@@ -112,7 +115,7 @@ class Scenario:
         _integer("seed", self.seed, 0, 2**31 - 1)
         _integer("spheres_per_clump", self.spheres_per_clump, 1, 200)
         if self.n_stones is not None:
-            _integer("n_stones", self.n_stones, 1, CLUSTERS[self.cluster].n_stones)
+            _integer("n_stones", self.n_stones, 1, cluster_spec(self.cluster).n_stones)
         if not isinstance(self.flume, Flume):
             raise FlumeInputError("flume", type(self.flume).__name__, "a geometry.Flume")
 

@@ -107,7 +107,7 @@ BAD = [
      "differs from Table 1"),
     ("[cluster]\nseed = -1\n", "[cluster] seed=-1 is not allowed: an integer in [0, 2.14748e+09]"),
     ("[cluster]\nreduced_to = 0\n",
-     "[cluster] reduced_to=0 is not allowed: an integer in [1, 10000]"),
+     "[cluster] reduced_to=0 is not allowed: an integer in [1, 53]"),
     ("[cluster]\nsizes_m = [0.05]\n",
      "[cluster] sizes_m=[0.05] is not allowed: at least 3 diameters, each a number in [0.001, 2] m"),
     ("[stones]\nshape = \"cubes\"\n",
