@@ -41,7 +41,7 @@ def _start(tmp_path, n, mark, *, session=False):
     env = dict(os.environ, FLUME_TEST_MARK=mark, PYTHONPATH=str(ROOT),
                LIGGGHTS_FLUME_CACHE=str(tmp_path / "cache"))
     return subprocess.Popen(
-        ["nice", "-n", "19", sys.executable, "-m", "tests.tiny_campaign", str(tmp_path / "runs"),
+        [sys.executable, "-m", "tests.tiny_campaign", str(tmp_path / "runs"),
          str(tmp_path / "out"), str(n)], cwd=ROOT, env=env, stdout=subprocess.PIPE,
         stderr=subprocess.PIPE, text=True, start_new_session=session)
 
