@@ -9,7 +9,7 @@ STAMP   := $(VENV)/.installed
 SUDO    := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 APT     := DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get
 
-.PHONY: install system-deps demo worked-example test test-diagnosis test-slow meshes calibrate bench campaign campaign-small campaign-extended diagnose diagnose-rerun diagnose-round1 diagnose-small clean distclean
+.PHONY: recalibrate install system-deps demo worked-example test test-diagnosis test-slow meshes calibrate bench campaign campaign-small campaign-extended diagnose diagnose-rerun diagnose-round1 diagnose-small clean distclean
 
 ## system-deps: LIGGGHTS (Debian's liggghts) and the GL/EGL libraries off-screen pyvista needs
 system-deps:
@@ -64,7 +64,12 @@ diagnose: install
 ##                 grid and the run-out variants that are missing: hours on 2 cores)
 diagnose-rerun: install
 	$(FLUME) criticize --rerun --variant runout_friction=0.2,0.7,1.0,1.5 \
-	    --variant runout_restitution=0.06 --out results/diagnosis
+	    --variant runout_restitution=0.06 --variant contact_law=hertz --out results/diagnosis
+
+## recalibrate: model variants with a calibration of their own (contact law, clump resolution,
+##              rolling model): calibrate each, then run the paper's 24 configurations
+recalibrate: install
+	$(FLUME) recalibrate
 
 ## diagnose-round1: the first model criticism (one cause at a time, run from the store)
 diagnose-round1: install
