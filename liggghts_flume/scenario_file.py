@@ -97,16 +97,22 @@ class ScenarioFile:
 
 # --- reading ---------------------------------------------------------------------------
 
-def load_scenario_file(path: Path | str) -> ScenarioFile:
-    """Read and validate a scenario file; errors name the file, key, value and what is allowed."""
+def read_toml(path: Path | str, kind: str) -> tuple[Path, str, dict]:
+    """(path, text, parsed) of a user's TOML file; a missing file or bad TOML is one error
+    naming it (``kind``: "scenario file", "sweep file")."""
     path = Path(path)
     if not path.is_file():
-        raise FlumeInputError("scenario file", str(path), "an existing .toml file")
+        raise FlumeInputError(kind, str(path), "an existing .toml file")
     text = path.read_text()
     try:
-        doc = tomllib.loads(text)
+        return path, text, tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ReadError(f"{path}: not a TOML file ({exc})") from None
+
+
+def load_scenario_file(path: Path | str) -> ScenarioFile:
+    """Read and validate a scenario file; errors name the file, key, value and what is allowed."""
+    path, text, doc = read_toml(path, "scenario file")
     return scenario_from_dict(doc, where=str(path), base_dir=path.parent, path=path, text=text)
 
 

@@ -39,7 +39,7 @@ from ..campaign.execute import DaskExecutor, LocalPool
 from ..campaign.results import write_csv_atomic, write_json_atomic
 from ..errors import FlumeInputError, ReadError, check_choice, check_int
 from ..runstore import RunStore
-from ..scenario_file import SECTIONS, ScenarioFile, canonical_toml, scenario_from_dict
+from ..scenario_file import SECTIONS, ScenarioFile, canonical_toml, read_toml, scenario_from_dict
 from .rows import ROW_COLUMNS, sweep_row
 
 SWEEP_KEYS = ("base", "seeds", "combine", "vary", "run")
@@ -86,14 +86,7 @@ def _seeds(value, where: str) -> tuple[int, ...]:
 
 def load_sweep(path: Path | str) -> SweepPlan:
     """Read and validate a sweep file and every case it makes."""
-    path = Path(path)
-    if not path.is_file():
-        raise FlumeInputError("sweep file", str(path), "an existing .toml file")
-    text = path.read_text()
-    try:
-        doc = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ReadError(f"{path}: not a TOML file ({exc})") from None
+    path, text, doc = read_toml(path, "sweep file")
     where = str(path)
     for key in doc:
         if key not in SWEEP_KEYS:
