@@ -119,22 +119,26 @@ def test_two_frame_formations_cannot_be_combined(tmp_path):
         joint.Model(("sensor_window", "sensor_scan_rate"))
 
 
-def _with_law_variant(feats, t, meas_path, planted, rng):
-    """Add seed-1 runs of a re-calibrated model choice (contact_law = hertz: other restitution
-    and rolling friction inputs, as its own calibration gives) whose log peaks differ from the
-    baseline's by a per-cell shift, and rewrite the measured cells as that variant."""
+def _with_law_variant(feats, t, meas_path, planted, rng, shape=None, shape_shift=0.0,
+                      columns=(("normal_law", "hertz"),)):
+    """Add seed-1 runs of a re-calibrated model choice (by default contact_law = hertz: other
+    restitution and rolling friction inputs, as its own calibration gives; of one ``shape``
+    only when given) whose log peaks differ from the baseline's by a per-cell shift, and
+    rewrite the measured cells as that variant (``shape_shift``: its shape's offset)."""
     shift = rng.uniform(-1.5, 1.5, len(_cells()))
     base = feats[feats["seed"] == 1].copy()
+    if shape is not None:
+        base = base[base["shape"] == shape]
     cell_index = {(r["cluster"], r["angle_deg"], r["offset_m"], r["location"]): i
                   for i, r in _cells().iterrows()}
     idx = base.apply(lambda r: cell_index[(r["cluster"], r["angle_deg"], r["offset_m"],
                                            r["location"])], axis=1).to_numpy()
-    var = base.assign(run_key=base["run_key"] + "-hertz", normal_law="hertz",
+    var = base.assign(run_key=base["run_key"] + "-variant", **dict(columns),
                       restitution=0.21, rolling_friction=0.25,
                       peak_N=base["peak_N"].to_numpy() * np.exp(shift[idx]))
     meas = []
     for i, r in _cells().iterrows():
-        true = _log_peak(t, i, planted["sensor_window"], 0.0, 345.0) + shift[i]
+        true = _log_peak(t, i, planted["sensor_window"], 0.0, 345.0, shape_shift) + shift[i]
         for test in (1, 2, 3):
             meas.append((r["cluster"], r["angle_deg"], r["offset_m"], r["location"], test,
                          math.exp(true + rng.normal(0, 0.3))))
@@ -164,4 +168,32 @@ def test_a_recalibrated_choice_and_a_pad_cause_are_selected_together(tmp_path):
     chosen = {s["cause"]: s for s in sel["selected"]}
     assert set(chosen) == {"sensor_window", "contact_law"}, sel["steps"]
     assert chosen["contact_law"]["estimate"] == "hertz"
+    assert abs(math.log(chosen["sensor_window"]["estimate"] / planted["sensor_window"])) < 0.35
+
+
+def test_a_clumps_only_choice_is_selected_by_the_clumps_selection_only(tmp_path):
+    """A re-calibrated choice that exists for clumps only (24-sphere clumps), planted in the
+    clumps: the spheres' selection cannot try it, the clumps' selection keeps it with the pad
+    window.  (The criticism runs both: round2.clumps_selection.)"""
+    seed = random.SystemRandom().randrange(10 ** 6)
+    rng = np.random.default_rng(seed)
+    planted = {"sensor_window": math.exp(random.Random(seed).uniform(math.log(0.03),
+                                                                      math.log(0.3)))}
+    print(f"replay: seed {seed}, planted {planted}, clump_resolution 24")
+    cells = _cells()
+    t = _truth(rng, len(cells))
+    feats, _ = _tables(t, cells, {}, rng)
+    path = tmp_path / "measured.csv"
+    feats = _with_law_variant(feats, t, path, planted, rng, shape="clumps", shape_shift=-0.6,
+                              columns=(("spheres_per_clump", 24),))
+    mc, s2, _ = measured_cells(path)
+    data = joint.build(mc, feats, s2_lab=s2)
+    assert data.run_axes["clump_resolution"] == {"clumps": (12, [24])}
+    names = ["sensor_window", "sensor_capacity", "clump_resolution"]
+    spheres = joint.forward_selection(data, names, seed=seed)
+    assert "clump_resolution" not in {s["cause"] for s in spheres["selected"]}
+    clumps = joint.forward_selection(data, names, seed=seed, shape="clumps")
+    chosen = {s["cause"]: s for s in clumps["selected"]}
+    assert set(chosen) == {"sensor_window", "clump_resolution"}, clumps["steps"]
+    assert chosen["clump_resolution"]["estimate"] == 24
     assert abs(math.log(chosen["sensor_window"]["estimate"] / planted["sensor_window"])) < 0.35

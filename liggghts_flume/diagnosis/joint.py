@@ -494,8 +494,11 @@ def _bootstrap_indices(data: CellData, n_boot: int, seed: int) -> list[np.ndarra
 
 
 def forward_selection(data: CellData, candidates: list[str] | None = None, *,
-                      max_causes: int = 3, n_boot: int = 2000, seed: int = 0) -> dict:
-    """The selection path: baseline -> +1 -> +2 -> +3 (see the module docstring)."""
+                      max_causes: int = 3, n_boot: int = 2000, seed: int = 0,
+                      shape: str = "spheres") -> dict:
+    """The selection path: baseline -> +1 -> +2 -> +3 (see the module docstring), with the
+    stones as ``shape`` unless "shape" itself is selected; a candidate without runs of that
+    shape is left out."""
     names = available_causes(data) if candidates is None else list(candidates)
     boots = _bootstrap_indices(data, n_boot, seed)
     cache: dict = {}
@@ -503,7 +506,7 @@ def forward_selection(data: CellData, candidates: list[str] | None = None, *,
     def evaluate(causes: tuple) -> dict:
         if causes in cache:
             return cache[causes]
-        m = Model(causes)
+        m = Model(causes, shape=shape)
         pts = m.points(data)
         pred = m.predict(data, pts)
         res, fits = held_out(data, m, pts=pts, pred=pred)
@@ -559,7 +562,7 @@ def forward_selection(data: CellData, candidates: list[str] | None = None, *,
     sel = [{"cause": s["cause"], "estimate": final.estimate[s["cause"]],
             "ci": final.ci.get(s["cause"]), "search": final.closed[s["cause"]]}
            for s in selected]
-    return {"path": path, "steps": tried, "selected": sel,
+    return {"shape": shape, "path": path, "steps": tried, "selected": sel,
             "final_model": list(final.model.causes), "final_fit": final,
             "final_residuals": current["residuals"], "n_boot": n_boot}
 

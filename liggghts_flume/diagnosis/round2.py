@@ -95,6 +95,7 @@ def criticize(features: pd.DataFrame, out_dir: Path | str | None = None, *,
         except FlumeInputError as err:          # no runs of that shape (or of its variants)
             per_shape[shape] = {"error": str(err)}
     variants = variant_effects(data, tuple(c for c in sensor_run if not joint.is_run_cause(c)))
+    by_shape = {"clumps": clumps_selection(data, names, n_boot)}
     report = {
         "measured": "Tables 2-3 (inputs/measured)" if measured_path is None else str(measured_path),
         "n_cells": int(data.y.size), "force_floor_N": FORCE_FLOOR_N,
@@ -109,6 +110,7 @@ def criticize(features: pd.DataFrame, out_dir: Path | str | None = None, *,
         "steps": [{k: v for k, v in s.items()} for s in sel["steps"]],
         "selected": sel["selected"],
         "per_shape": per_shape,
+        "selection_by_shape": by_shape,
         "recalibrated_variants": variants,
         "sensor_grid": F.describe_grid(),
         "n_runs": int(features["run_key"].nunique()),
@@ -118,6 +120,18 @@ def criticize(features: pd.DataFrame, out_dir: Path | str | None = None, *,
     if out_dir is not None:
         write(report, cells, Path(out_dir), figures=figures)
     return report
+
+
+def clumps_selection(data, names: list[str], n_boot: int) -> dict:
+    """The forward selection again with the stones as clumps: the main selection runs on the
+    spheres (the campaign's baseline shape), so a choice that only changes the clumps -- the
+    contact law, the clump resolution, the rolling model -- could never be selected there."""
+    try:
+        sel = joint.forward_selection(data, [n for n in names if n != "shape"],
+                                      n_boot=n_boot, shape="clumps")
+    except FlumeInputError as err:      # no clump runs (e.g. the small scenario)
+        return {"error": str(err)}
+    return {k: sel[k] for k in ("shape", "path", "steps", "selected")}
 
 
 def validate(data, causes: tuple, shape: str) -> dict:
@@ -229,6 +243,27 @@ def _fmt(v) -> str:
     return f"{v:.4g}"
 
 
+def _selection_lines(path: list, steps: list, selected: list) -> list[str]:
+    p0 = path[0]
+    lines = ["| step | model | held-out log-RMSE [95 % CI] | gain [95 % CI] | kept | ties |",
+             "|---|---|---|---|---|---|",
+             f"| 0 | baseline | {p0['heldout_log_rmse']:.3f} "
+             f"[{p0['heldout_ci'][0]:.3f}, {p0['heldout_ci'][1]:.3f}] | - | - | - |"]
+    for s in steps:
+        lines.append(f"| {s['step']} | + {s['added']} | {s['heldout_log_rmse']:.3f} "
+                     f"[{s['heldout_ci'][0]:.3f}, {s['heldout_ci'][1]:.3f}] | "
+                     f"{s['gain']:.3f} [{s['gain_ci'][0]:.3f}, {s['gain_ci'][1]:.3f}] | "
+                     f"{'yes' if s['kept'] else 'no'} | {', '.join(s['ties']) or '-'} |")
+    lines += ["", "Selected:" if selected else
+              "Selected: nothing (no cause's gain has an interval above 0)."]
+    for s in selected:
+        ci = s["ci"]
+        lines.append(f"- **{s['cause']}** = {_fmt(s['estimate'])}"
+                     + (f" (95 % [{_fmt(ci[0])}, {_fmt(ci[1])}])" if ci else "")
+                     + f"; search {s['search']}")
+    return lines
+
+
 def markdown(r: dict) -> str:
     lines = [f"# Model criticism, round 2 ({r['n_cells']} measured cells)", "",
              f"Measured: {r['measured']}. Baseline: {r['baseline']['model']}; "
@@ -245,25 +280,13 @@ def markdown(r: dict) -> str:
         lines.append(f"| {s['cause']} | {s.get('shape', 'spheres')} | {_fmt(s['estimate'])} | "
                      f"{'-' if not ci else f'[{_fmt(ci[0])}, {_fmt(ci[1])}]'} | {s['search']} | "
                      f"{s['chi2']:.1f} | {s['heldout_log_rmse']:.3f} |")
-    lines += ["", "## Forward selection", "",
-              "| step | model | held-out log-RMSE [95 % CI] | gain [95 % CI] | kept | ties |",
-              "|---|---|---|---|---|---|",
-              f"| 0 | baseline | {r['selection_path'][0]['heldout_log_rmse']:.3f} "
-              f"[{r['selection_path'][0]['heldout_ci'][0]:.3f}, "
-              f"{r['selection_path'][0]['heldout_ci'][1]:.3f}] | - | - | - |"]
-    for s in r["steps"]:
-        lines.append(f"| {s['step']} | + {s['added']} | {s['heldout_log_rmse']:.3f} "
-                     f"[{s['heldout_ci'][0]:.3f}, {s['heldout_ci'][1]:.3f}] | "
-                     f"{s['gain']:.3f} [{s['gain_ci'][0]:.3f}, {s['gain_ci'][1]:.3f}] | "
-                     f"{'yes' if s['kept'] else 'no'} | {', '.join(s['ties']) or '-'} |")
-    lines += ["", "## Selected", ""]
-    if not r["selected"]:
-        lines.append("Nothing: no cause's gain has an interval above 0.")
-    for s in r["selected"]:
-        ci = s["ci"]
-        lines.append(f"- **{s['cause']}** = {_fmt(s['estimate'])}"
-                     + (f" (95 % [{_fmt(ci[0])}, {_fmt(ci[1])}])" if ci else "")
-                     + f"; search {s['search']}")
+    lines += ["", "## Forward selection (spheres)", ""]
+    lines += _selection_lines(r["selection_path"], r["steps"], r["selected"])
+    clumps = r.get("selection_by_shape", {}).get("clumps")
+    if clumps:
+        lines += ["", "## Forward selection with the stones as clumps", ""]
+        lines += ([clumps["error"]] if "error" in clumps else
+                  _selection_lines(clumps["path"], clumps["steps"], clumps["selected"]))
     lines += ["", "## Per shape: the selected pad and run causes, refitted with each shape", "",
               "| shape | model | log-RMSE (in-sample) | held-out log-RMSE | within 2 SD | "
               "paper's 8 C1 cells |", "|---|---|---|---|---|---|"]
