@@ -12,8 +12,15 @@ the ``small`` scenario (spheres, 9 cells, folds by wall offset) two LIGGGHTS pai
 spheres do not slide, and the x = 0 cells, which no run-out cause reaches, were a whole fold)
 and rolling friction 0.50 + window 0.087 s (rolling friction found, the window not).  The
 ``runout`` scenario (clumps, which slide; walls at 0, 0.25 and 0.40 m; folds by slope angle)
-is built to separate them; its pair test (run-out friction + scan rate) has not been run yet
-(2026-12-17: 81 small clump runs did not fit beside the re-calibrations on 2 cores).
+was built to separate them, and its pair test (run-out friction ~ U(0.9, 1.5) + scan rate
+~ logU(3, 30) Hz) ran on 2026-12-17 (81 runs, 39 min) and failed at seed 87417 (1.45 + 23.5
+Hz): nothing selected.  The scan rate was estimated well (19.7 Hz [12.6, 30.4], closed) but
+gained 0.112 [-0.186, 0.362] on 15 cells; the run-out friction 0.99 [0.47, 1.5], open.  The
+scenario has no power for a run-out cause: with 10 clumps no stone brings more than the 1 N
+floor to a 30 deg set-back cell in any run, and elsewhere the friction's effect is inside the
+packing scatter (45 deg, 0.25 m wall: log peak 1.84 / 2.95 / 1.91 over three seeds, 1.44 at
+friction 1.5; single-run SD 0.51 in log force against 0.34 in the paper's runs).  The test is
+out until a scenario is shown, from its own runs, to move the cells by more than its scatter.
 """
 
 import math
@@ -36,6 +43,14 @@ from postproc.run import FlumeRunResult
 pytestmark = [pytest.mark.liggghts, pytest.mark.diagnosis,
               pytest.mark.skipif(shutil.which("liggghts") is None,
                                  reason="LIGGGHTS not installed (make system-deps)")]
+
+
+def _seed() -> int:
+    """A fresh seed, or the one to replay (``FLUME_REPLAY_SEED=<printed seed>``)."""
+    import os
+
+    replay = os.environ.get("FLUME_REPLAY_SEED")
+    return int(replay) if replay else random.SystemRandom().randrange(10 ** 5)
 
 
 @pytest.fixture(scope="module")
@@ -94,7 +109,7 @@ def _measured(store, sc, planted, seed, path):
 
 
 def test_a_planted_scan_rate_is_found(store, tmp_path):
-    seed = random.SystemRandom().randrange(10 ** 5)
+    seed = _seed()
     rate = math.exp(random.Random(seed).uniform(math.log(3.0), math.log(30.0)))
     print(f"replay: seed {seed}, sensor_scan_rate {rate:.3g} Hz")
     sc = get_scenario("small")

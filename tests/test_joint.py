@@ -197,3 +197,30 @@ def test_a_clumps_only_choice_is_selected_by_the_clumps_selection_only(tmp_path)
     assert set(chosen) == {"sensor_window", "clump_resolution"}, clumps["steps"]
     assert chosen["clump_resolution"]["estimate"] == 24
     assert abs(math.log(chosen["sensor_window"]["estimate"] / planted["sensor_window"])) < 0.35
+
+
+def test_the_criticism_of_clumps_only_runs_selects_with_clumps(tmp_path):
+    """A features table with clump runs only (the ``runout`` scenario's): the criticism's
+    baseline and selection take the clumps, and a planted window is found."""
+    from liggghts_flume.diagnosis.round2 import criticize
+
+    seed = random.SystemRandom().randrange(10 ** 6)
+    rng = np.random.default_rng(seed)
+    window = math.exp(random.Random(seed).uniform(math.log(0.03), math.log(0.3)))
+    print(f"replay: seed {seed}, sensor_window {window}")
+    cells = _cells()
+    t = _truth(rng, len(cells))
+    feats, _ = _tables(t, cells, {}, rng)
+    feats = feats[feats["shape"] == "clumps"]
+    meas = [(r["cluster"], r["angle_deg"], r["offset_m"], r["location"], test,
+             math.exp(_log_peak(t, i, window, 0.0, 345.0, -0.6) + rng.normal(0, 0.3)))
+            for i, r in cells.iterrows() for test in (1, 2, 3)]
+    path = tmp_path / "measured.csv"
+    pd.DataFrame(meas, columns=["cluster", "angle_deg", "offset_m", "location", "test",
+                                "force_N"]).to_csv(path, index=False)
+    rep = criticize(feats, tmp_path / "report", measured_path=path, n_boot=200,
+                    candidates=["sensor_window", "sensor_capacity"], figures=False)
+    assert rep["selection_shape"] == "clumps"
+    assert "clumps" in rep["baseline"]["model"]
+    assert rep["selection_by_shape"] == {}
+    assert [s["cause"] for s in rep["selected"]][:1] == ["sensor_window"], rep["steps"]

@@ -251,6 +251,12 @@ def from_x(cause: str, x: float) -> float:
     return _natural(cause, x)
 
 
+def baseline_shapes(data: CellData) -> list[str]:
+    """The shapes with baseline runs, the campaign's baseline shape (spheres) first."""
+    shapes = sorted({k[0] for k in data.mu if k[2] is None})
+    return sorted(shapes, key=lambda s: s != "spheres")
+
+
 def available_causes(data: CellData) -> list[str]:
     """The joint causes this data can fit: the pad's, the shape if both shapes ran, and each
     run cause with variant runs."""

@@ -54,31 +54,36 @@ def criticize(features: pd.DataFrame, out_dir: Path | str | None = None, *,
     data = joint.build(cells, features, s2_lab=s2_lab)
     single = []
     names = joint.available_causes(data) if candidates is None else list(candidates)
+    shapes = joint.baseline_shapes(data)
+    if not shapes:
+        raise FlumeInputError("features", "no baseline runs",
+                              "a features table with baseline runs of the measured cells")
+    primary = shapes[0]      # spheres when they ran (the campaign's baseline shape)
     for name in names:
-        for shape in ("spheres", "clumps"):     # a clumps-only choice is fitted with clumps
+        for shape in shapes:     # a clumps-only choice is fitted with clumps
             try:
                 m = joint.Model((name,), shape=shape)
                 pts = m.points(data)
+                pred = m.predict(data, pts)
                 break
             except FlumeInputError as err:
                 why = str(err)
         else:
             single.append({"cause": name, "error": why})
             continue
-        pred = m.predict(data, pts)
         f = joint.fit(data, m, pts=pts, pred=pred)
         res, fits = joint.held_out(data, m, pts=pts, pred=pred)
         single.append({"cause": name, "shape": "both" if name == "shape" else shape,
                        "estimate": f.estimate[name], "ci": f.ci.get(name),
                        "search": f.closed[name], "chi2": f.chi2_min,
                        "heldout_log_rmse": joint.rms(res), "fold_fits": fits})
-    base = joint.Model(())
+    base = joint.Model((), shape=primary)
     mu0, n0 = base.predict(data, [{}])
     res0 = data.y - mu0[0]
     chi2_0 = float(np.nansum(joint.chi2_matrix(data, mu0, n0)))
-    sel = joint.forward_selection(data, names, n_boot=n_boot)
+    sel = joint.forward_selection(data, names, n_boot=n_boot, shape=primary)
     final_res = sel["final_residuals"]
-    final_m = joint.Model(tuple(sel["final_model"]))
+    final_m = joint.Model(tuple(sel["final_model"]), shape=primary)
     pts = final_m.points(data)
     pred = final_m.predict(data, pts)
     k = joint._nearest(pts, joint.point_of_best(sel["final_fit"]))
@@ -95,17 +100,19 @@ def criticize(features: pd.DataFrame, out_dir: Path | str | None = None, *,
         except FlumeInputError as err:          # no runs of that shape (or of its variants)
             per_shape[shape] = {"error": str(err)}
     variants = variant_effects(data, tuple(c for c in sensor_run if not joint.is_run_cause(c)))
-    by_shape = {"clumps": clumps_selection(data, names, n_boot)}
+    by_shape = ({"clumps": clumps_selection(data, names, n_boot)}
+                if primary == "spheres" and "clumps" in shapes else {})
     report = {
         "measured": "Tables 2-3 (inputs/measured)" if measured_path is None else str(measured_path),
         "n_cells": int(data.y.size), "force_floor_N": FORCE_FLOOR_N,
         "held_out": f"folds by {fold_by} (fitted on one fold's cells, judged on the other's)",
         "noise_model": {"s_lab_log": math.sqrt(s2_lab), "s_lab_dof": lab_dof,
                         "s_seed_log": math.sqrt(data.s2_seed)},
-        "baseline": {"model": "spheres, calibrated contact, pad integrating 10 ms at 100 Hz, "
-                              "no lag, rated capacity", "chi2": chi2_0,
+        "baseline": {"model": f"{primary}, calibrated contact, pad integrating 10 ms at "
+                              "100 Hz, no lag, rated capacity", "chi2": chi2_0,
                      "log_rmse": joint.rms(res0)},
         "single": single,
+        "selection_shape": primary,
         "selection_path": sel["path"],
         "steps": [{k: v for k, v in s.items()} for s in sel["steps"]],
         "selected": sel["selected"],
@@ -280,7 +287,7 @@ def markdown(r: dict) -> str:
         lines.append(f"| {s['cause']} | {s.get('shape', 'spheres')} | {_fmt(s['estimate'])} | "
                      f"{'-' if not ci else f'[{_fmt(ci[0])}, {_fmt(ci[1])}]'} | {s['search']} | "
                      f"{s['chi2']:.1f} | {s['heldout_log_rmse']:.3f} |")
-    lines += ["", "## Forward selection (spheres)", ""]
+    lines += ["", f"## Forward selection ({r.get('selection_shape', 'spheres')})", ""]
     lines += _selection_lines(r["selection_path"], r["steps"], r["selected"])
     clumps = r.get("selection_by_shape", {}).get("clumps")
     if clumps:
