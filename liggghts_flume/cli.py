@@ -240,6 +240,22 @@ def _campaign_from_runs(a, model) -> int:
     return 0
 
 
+def _campaign_base(path: str, table6: bool):
+    """The Scenario of a scenario file as the grid's base (``flume campaign --base``): its
+    flume, stones and run control; the grid sets cluster, angle, offset, shape and seed, and
+    the contact follows each shape (``--contact``/``--calibration``), so the file may not
+    change the contact."""
+    from .contact import ContactModel
+    from .scenario_file import load_scenario_file
+
+    s = load_scenario_file(path).scenario
+    if s.contact not in (ContactModel.calibrated(s.shape), ContactModel()):
+        raise FlumeInputError("--base", path, "a scenario file without [contact] changes (the "
+                              "campaign's contact follows each shape: choose it with --contact, "
+                              "--calibration or --model)")
+    return s.replace(contact=ContactModel()) if table6 else s
+
+
 def cmd_campaign(a) -> int:
     from .campaign import (CampaignFailed, DaskExecutor, LocalPool, paper_grid, run_campaign,
                            small_grid)
@@ -259,7 +275,8 @@ def cmd_campaign(a) -> int:
         for flag, used in (("--contact", a.contact != "calibrated"),
                            ("--calibration", a.calibration is not None),
                            ("--seeds", a.seeds is not None), ("--small", a.small),
-                           ("--workers", a.workers is not None), ("--scheduler", a.scheduler)):
+                           ("--workers", a.workers is not None), ("--scheduler", a.scheduler),
+                           ("--base", a.base)):
             if used:
                 raise FlumeInputError(flag, getattr(a, flag[2:]), "not with --from-runs (the "
                                       "runs of runs.csv are read, none is made)")
@@ -271,6 +288,8 @@ def cmd_campaign(a) -> int:
         from .scenario import Scenario
 
         base = Scenario(contact=ContactModel())
+    if a.base is not None:
+        base = _campaign_base(a.base, table6=base is not None)
     scenarios = small_grid(seeds=seeds, base=base) if a.small else paper_grid(seeds=seeds,
                                                                              base=base)
     if a.calibration is not None:
@@ -419,6 +438,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="local processes, one LIGGGHTS each (default: one per core)")
     p.add_argument("--scheduler", default=None,
                    help="a Dask distributed scheduler address (tcp://host:8786) instead of local")
+    p.add_argument("--base", default=None, metavar="FILE",
+                   help="a scenario file as the grid's base: its flume, stones (reduced_to) and "
+                        "run control; the grid sets cluster, angle, offset, shape and seed "
+                        "(e.g. a short, reduced campaign to try a cluster of machines)")
     p.add_argument("--out", default="results/campaign", help="results directory")
     p.add_argument("--store", default="runs", help="run store (shared with the Dask workers)")
     p.add_argument("--no-figures", action="store_true", help="tables only")

@@ -8,7 +8,8 @@ row.  Both executors call exactly this function:
 * :class:`DaskExecutor`: a ``distributed`` scheduler at an address (``dask-scheduler``,
   ``distributed.LocalCluster``, or dask-jobqueue's SLURMCluster/PBSCluster).  Each worker
   thread runs one LIGGGHTS, so start workers with ``--nthreads`` = cores.  The run store must
-  be a path that the workers and this process share.
+  be a path that the workers and this process share (the same absolute path on every
+  machine: tasks carry this process's resolved path; docs/many-machines.md).
 
 Resumability is the run store's: a run directory is named by the hash of its parameters,
 written as ``.tmp-*`` and renamed only when LIGGGHTS finished and its checks passed.  A killed
@@ -199,10 +200,14 @@ class DaskExecutor:
                 f = client.submit(fn, *args, pure=False, key=f"flume-campaign-{i}-{time.time_ns()}")
                 futures[f] = i
             for f in dask_completed(list(futures)):
-                if f.status == "error":
-                    yield futures[f], None, f.exception()
-                else:
-                    yield futures[f], f.result(), None
+                i = futures.pop(f)
+                outcome = (i, None, f.exception()) if f.status == "error" else (i, f.result(), None)
+                # forget the result on the cluster once we hold it: a worker that dies later
+                # would otherwise make the scheduler run the finished task again elsewhere
+                # ("lose already computed task(s), which will be recomputed"; measured with
+                # `dask worker` processes: a reuse from the store, but a wasted task)
+                f.release()
+                yield outcome
         except BaseException:
             # an interrupt: the queued runs do not start (a run already in a worker thread
             # finishes there: distributed cannot stop a thread)
