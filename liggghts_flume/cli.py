@@ -248,6 +248,8 @@ def _campaign_base(path: str, table6: bool):
     from .contact import ContactModel
     from .scenario_file import load_scenario_file
 
+    if not Path(path).is_file():
+        raise FlumeInputError("--base", path, "an existing scenario file (flume init writes one)")
     s = load_scenario_file(path).scenario
     if s.contact not in (ContactModel.calibrated(s.shape), ContactModel()):
         raise FlumeInputError("--base", path, "a scenario file without [contact] changes (the "

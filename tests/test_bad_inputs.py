@@ -56,6 +56,7 @@ def _files(root: Path) -> dict[str, Path]:
     put("measured_ok.csv", MEASURED_OK)
     put("bad_model.toml", "[model]\nname = 3\n[nonsense]\nx = 1\n")
     put("corrupt.json", "{not json")
+    put("base_contact.toml", "[cluster]\nreduced_to = 4\n[contact]\nfriction = 0.5\n")
     run = root / "in" / "no_manifest_run"
     (run).mkdir()
     (run / "forces.txt").write_text("# t f\n0 1\n")
@@ -212,6 +213,12 @@ CLI = [
     ("adopt-report-corrupt", ["adopt", "--report", "{corrupt.json}", "--out", "{tmp}/m.toml"], 2,
      E + r".*corrupt.json: not JSON"),
     # the store verb
+    ("campaign-base-missing", ["campaign", "--small", "--base", "{tmp}/nosuch.toml"], 2,
+     E + r"--base=.*nosuch.toml.* is not allowed: an existing scenario file"),
+    ("campaign-base-contact", ["campaign", "--small", "--base", "{base_contact.toml}"], 2,
+     E + r"--base=.*base_contact.toml.* is not allowed: a scenario file without \[contact\] changes"),
+    ("campaign-base-from-runs", ["campaign", "--from-runs", "{tmp}/r.csv", "--base",
+                                 "{base_contact.toml}"], 2, E + r"--base=.* not with --from-runs"),
     ("store-verb-choice", ["store", "wipe"], 2, E + r"argument action: .*wipe"),
     ("store-missing", ["store", "check", "--store", "{tmp}/nosuch"], 2, E + r"--store=.*nosuch.*not allowed"),
 ]
