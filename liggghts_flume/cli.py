@@ -10,7 +10,7 @@
     flume plot   RUN_DIR [--out DIR]                   figures of a finished run
     flume demo   [--out results/demo]                  the default case end to end
     flume campaign [--small] [--workers N] [--scheduler ADDRESS] [--seeds 3] [--out DIR]
-                                                       the paper's grid (Tables 2-3), resumable
+                   [--base FILE]                       the paper's grid (Tables 2-3), resumable
     flume calibrate drop|heap [--quick] [--workers N]  drop/heap-test calibration (Tables 4-5)
                                                        -> inputs/calibrated.toml, results/calibration
     flume synthesize [--effect NAME=VALUE ...] --scenario small|paper --seed N --out FILE.csv
