@@ -89,7 +89,7 @@ def bench_deck_vs_handwritten(base: Scenario, work: Path, repeats: int) -> dict:
                    if re.match(r"fix\s+(pts|pdd|ms|ins|integrate)", l) or re.match(r"(run\s+1$|unfix\s+ins)", l)]
     (run_dir / "stones.in").write_text("\n".join(stone_lines) + "\n")
     shutil.copy(ROOT / "benchmarks" / "handwritten.in", run_dir / "handwritten.in")
-    c, contact = base.control, base.contact
+    c, contact = base.control, base.contact_model
     dt = facts["timestep_s"]
     var = lambda m: re.search(m, deck).group(1)  # noqa: E731
     extra = ["-var", "dt", repr(dt), "-var", "settle", str(int(round(c.settle_time_s / dt))),
@@ -176,7 +176,7 @@ def bench_timestep_margin(base: Scenario, work: Path, safeties: list[float]) -> 
     that still runs sanely."""
     rows = []
     for sf in safeties:
-        s = base.replace(contact=replace(base.contact, timestep_safety=sf))
+        s = base.replace(contact=replace(base.contact_model, timestep_safety=sf))
         try:
             t, d, m = timed_flume(s, work)
             vmax = float(re.search(r"FLUME_END .*vmax_m_s=([\d.eE+-]+)",
@@ -186,7 +186,7 @@ def bench_timestep_margin(base: Scenario, work: Path, safeties: list[float]) -> 
         except Exception as err:  # a blown-up run is the answer here, recorded as such
             rows.append({"safety": sf, "ok": False, "error": str(err).splitlines()[0][:200]})
     stable = [r for r in rows if r["ok"]]
-    chosen = base.contact.timestep_safety
+    chosen = base.contact_model.timestep_safety
     largest = min(r["safety"] for r in stable) if stable else None
     return {"timestep": {"rows": rows, "chosen_safety": chosen, "smallest_stable_safety": largest,
                          "dt_margin": (chosen / largest) if largest else None}}

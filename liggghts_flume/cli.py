@@ -100,7 +100,7 @@ def _contact_for(a, shape: str):
     if path is None:
         return None
     from .calfile import require
-    from .calibration import calibrated_contact, read_calibrated
+    from .calibrated import calibrated_contact, read_calibrated
 
     if not Path(path).is_file():
         raise FlumeInputError("--calibration", path, "an existing calibration file (TOML, as "
@@ -138,14 +138,14 @@ def cmd_mesh(a) -> int:
 
 def cmd_stones(a) -> int:
     from .errors import check_choice
-    from .rocks import build_cluster
+    from .rocks import build_cluster, gradation_report
     from .scenario import SHAPES
 
     check_choice("shape", a.shape, SHAPES)
     cluster = build_cluster(a.cluster, a.shape, seed=a.seed, spheres_per_clump=a.spheres_per_clump)
     print(cluster.templates_table().to_string(index=False))
     print()
-    print(cluster.gradation_report().to_string())
+    print(gradation_report(cluster).to_string())
     return 0
 
 
@@ -279,7 +279,7 @@ def cmd_campaign(a) -> int:
     executor = DaskExecutor(a.scheduler) if a.scheduler else LocalPool(a.workers)
     name = "small" if a.small else "paper"
     print(f"campaign ({name} grid): {len(scenarios)} runs on {executor!r}; contact: "
-          f"{sorted({s.contact.source for s in scenarios})}; store {a.store}, results {a.out}")
+          f"{sorted({s.contact_model.source for s in scenarios})}; store {a.store}, results {a.out}")
     failed = None
     try:
         extra = {"model": model.label(), "model_source": model.source,
@@ -310,6 +310,7 @@ def cmd_campaign(a) -> int:
 
 
 def cmd_calibrate(a) -> int:
+    from . import calibrated
     from . import calibration as cal
 
     out, path = Path(a.out), a.calibration
@@ -319,13 +320,13 @@ def cmd_calibrate(a) -> int:
     model = {"normal_law": a.law, "rolling_model": a.rolling_model,
              "spheres_per_clump": a.spheres_per_clump}
     if path is not None:
-        cal.start_calibration_file(path, {k: v for k, v in model.items() if v is not None})
+        calibrated.start_calibration_file(path, {k: v for k, v in model.items() if v is not None})
     elif any(v is not None for v in model.values()):
         raise FlumeInputError("--law/--rolling-model/--spheres-per-clump", model,
                               "with --calibration FILE (inputs/calibrated.toml is the "
                               "default model's)")
-    n_clump = cal.calibration_model(path)["spheres_per_clump"]
-    shapes = tuple(a.shapes.split(",")) if a.shapes else cal.SHAPES
+    n_clump = calibrated.calibration_model(path)["spheres_per_clump"]
+    shapes = tuple(a.shapes.split(",")) if a.shapes else calibrated.SHAPES
     if a.test == "drop":
         plan = cal.DropPlan.quick() if a.quick else cal.DropPlan()
         plan = dataclasses.replace(plan, shapes=shapes, spheres_per_clump=n_clump,

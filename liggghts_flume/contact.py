@@ -49,8 +49,9 @@ cannot be honoured exactly; it is recorded, and kt = kn is used.
 The restitution given to LIGGGHTS is an *input*: with ``limitForce on`` (no tension) a
 sphere rebounds at more than the input (input 0.30 -> about 0.40 measured, LIGGGHTS-NOTES).
 Until the drop-test calibration exists, the input is Eq. 19 of Table 6's damping ratio;
-``ContactModel.calibrated(shape)`` gives the calibrated values (inputs/calibrated.toml), which
-flume Scenarios use by default.
+``calibrated.calibrated_contact(shape)`` gives the calibrated values (inputs/calibrated.toml),
+which flume Scenarios use by default (``scenario.default_contact``).  This module imports
+nothing of the project but its validators: it is the lowest layer above ``errors``.
 """
 
 from __future__ import annotations
@@ -58,7 +59,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from .errors import check_choice, check_positive, check_range
+from .errors import FlumeInputError, check_choice, check_positive, check_range
 
 GRAVITY_M_S2 = 9.81
 STIFFNESS_MAPPINGS = ("pfc_deformability", "hertz_equivalent")
@@ -170,7 +171,7 @@ class ContactModel:
                 check_range(name, getattr(self, name), 0.0, 1.0, lo_open=True)
         check_range("wall_pad_modulus_ratio", self.wall_pad_modulus_ratio, 0.001, 1.0)
         if not isinstance(self.no_tension, bool):
-            raise check_choice("no_tension", self.no_tension, (True, False))
+            raise FlumeInputError("no_tension", self.no_tension, "one of True, False")
         check_range("rolling_friction", self.rolling_friction, 0.0, 1.0)
         check_choice("rolling_model", self.rolling_model, ROLLING_MODELS)
         check_choice("normal_law", self.normal_law, NORMAL_LAWS)
@@ -179,13 +180,6 @@ class ContactModel:
         check_positive("characteristic_velocity_m_s", self.characteristic_velocity_m_s, "m/s")
         check_positive("reference_radius_m", self.reference_radius_m, "m")
         check_range("timestep_safety", self.timestep_safety, 5.0, 1000.0)
-
-    @classmethod
-    def calibrated(cls, shape: str = "clumps", path=None) -> "ContactModel":
-        """The drop- and heap-test calibration of ``shape`` (inputs/calibrated.toml, see
-        calibration.py); Table 6's values where the file or its section is absent."""
-        from .calibration import calibrated_contact
-        return calibrated_contact(shape, path)
 
     # --- what LIGGGHTS is given -------------------------------------------------------
     @property

@@ -10,8 +10,9 @@ from pathlib import Path
 import jinja2
 
 from . import __version__
+from .paths import data_path
 
-TEMPLATE_DIR = Path(__file__).resolve().parent.parent / "inputs" / "templates"
+TEMPLATE_DIR = data_path("templates")
 
 
 @lru_cache(maxsize=1)

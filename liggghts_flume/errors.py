@@ -40,6 +40,20 @@ class DamagedRun(ReadError):
         super().__init__(f"{run_dir}: {problem}")
 
 
+class NotMeasurable(FlumeError, ValueError):
+    """A finished run's output holds nothing to measure (a heap without a flank, no sphere in
+    the sector): the measure is NaN and the reason recorded.  Not a ReadError: a file that
+    cannot be read raises that, and it is never turned into NaN."""
+
+
+class NotBracketed(FlumeError, ArithmeticError):
+    """A calibration sweep's outputs do not cross the target, so no input can be read off."""
+
+
+class MeshError(FlumeError, RuntimeError):
+    """A mesh could not be built as asked (a geometry the mesher cannot honour)."""
+
+
 class SolverNotFound(FlumeError, RuntimeError):
     """The LIGGGHTS binary is missing."""
 

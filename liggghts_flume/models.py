@@ -16,9 +16,10 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .paths import data_path
 from .errors import FlumeInputError, ReadError, check_choice, check_positive, check_range
 
-MODEL_DIR = Path(__file__).resolve().parent.parent / "inputs" / "models"
+MODEL_DIR = data_path("models")
 WALL_CAPACITY_PA = 345e3          # the paper's wall pads
 BASE_CAPACITY_PA = 138e3          # the paper's landing pads
 CONTACT_KEYS = ("runout_friction", "runout_restitution", "wall_friction", "wall_restitution",
@@ -76,7 +77,7 @@ class FlumeModel:
         """``scenario`` with this model's contact changes (its calibrated contact otherwise)."""
         if not self.contact:
             return scenario
-        return scenario.replace(contact=dataclasses.replace(scenario.contact, **self.contact))
+        return scenario.replace(contact=dataclasses.replace(scenario.contact_model, **self.contact))
 
     def label(self) -> str:
         return self.name if not self.version else f"{self.name} (v{self.version})"

@@ -4,9 +4,12 @@ Studies are lists of Scenarios (``dataclasses.replace`` changes one field); the 
 directory is named by the hash of ``Scenario.to_params()``.  The sensor model is not part
 of it: it is post-processing and can be re-done on a finished run.
 
-The contact model defaults to the calibration of the scenario's shape
-(``ContactModel.calibrated(shape)``: inputs/calibrated.toml, written by ``flume calibrate``;
-an error where it is absent); ``contact=...`` overrides it (``ContactModel()``: Table 6).
+The contact: ``contact=ContactModel(...)`` is used as given (``ContactModel()``: Table 6);
+``contact=None`` (the default) means *the calibration of the scenario's shape*, chosen in one
+place, :func:`default_contact` (inputs/calibrated.toml, written by ``flume calibrate``; an
+error where it is absent).  Constructing a Scenario reads no file: the default is resolved
+when the contact is asked for (``Scenario.contact_model``, ``to_params``), so a changed shape
+takes its own calibration and nothing is swapped behind the caller's back.
 """
 
 from __future__ import annotations
@@ -15,12 +18,13 @@ import dataclasses
 import numbers
 from dataclasses import dataclass, field
 
-from .calibration import SOURCE_PREFIX as CALIBRATED_SOURCE
+from .calfile import require
+from . import calibrated as _calibrated
+from .calibrated import SHAPES, calibrated_contact, read_calibrated
 from .contact import ContactModel
 from .errors import check_choice, check_int, check_positive, check_range, FlumeInputError
 from .geometry import Flume
-
-SHAPES = ("clumps", "spheres")
+from .rocks.spec import CLUSTERS, ClusterSpec, cluster_spec
 
 
 @dataclass(frozen=True)
@@ -60,30 +64,22 @@ class RunControl:
                                   f"<= contacts_fast_hz ({self.contacts_fast_hz})")
 
 
-def _default_of_another_shape(contact: ContactModel, shape: str) -> bool:
-    """True if ``contact`` is the calibrated default of the other shape, not of ``shape``:
-    then it came with ``dataclasses.replace(scenario, shape=...)`` and is re-resolved (to give
-    a shape another shape's calibration on purpose, pass a copy with its own ``source``)."""
-    if not contact.source.startswith(CALIBRATED_SOURCE):
-        return False
-    return any(contact == ContactModel.calibrated(other) for other in SHAPES if other != shape) \
-        and contact != ContactModel.calibrated(shape)
-
-
 def _integer(name: str, value, lo: int, hi: int) -> int:
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
         raise FlumeInputError(name, value, f"an integer in [{lo}, {hi}]")
     return check_int(name, value, lo, hi)
 
 
-def _calibrated_for_flume(shape: str) -> ContactModel:
-    """The default contact of a flume run: the shape's drop and heap calibration.  Its
-    absence is an error, not a silent Table 6 (which is chosen with contact=ContactModel())."""
-    from . import calibration
-    from .calfile import require
+def default_contact(shape: str, path=None) -> ContactModel:
+    """The default contact of a flume run of ``shape``: the shape's drop- and heap-test
+    calibration in the calibration file (``path``; None: inputs/calibrated.toml).
 
-    require(calibration.read_calibrated(), shape, calibration.CALIBRATED_PATH)
-    return ContactModel.calibrated(shape)
+    The only place a Scenario's default contact is chosen.  A file without that shape's
+    ``[shape.drop]`` and ``[shape.heap]`` is an error (FlumeInputError naming the file), never
+    a silent Table 6: Table 6 is chosen with ``contact=ContactModel()``."""
+    check_choice("shape", shape, SHAPES)
+    require(read_calibrated(path), shape, _calibrated.CALIBRATED_PATH if path is None else path)
+    return calibrated_contact(shape, path)
 
 
 @dataclass(frozen=True)
@@ -94,23 +90,17 @@ class Scenario:
     seed: int = 1                        # stones' sizes, shapes, packing and orientations
     spheres_per_clump: int = 12          # target spheres per clump template
     n_stones: int | None = None          # a reduced cluster (tests): the first n of the gradation
-    # None: ContactModel.calibrated(shape), the drop/heap calibration in inputs/calibrated.toml
-    # (Table 6 where absent); the resolved model is stored, so to_params() holds its values
+    # None: default_contact(shape), the drop/heap calibration in inputs/calibrated.toml,
+    # resolved when asked for (contact_model, to_params), so to_params() holds its values
     contact: ContactModel | None = None
     control: RunControl = field(default_factory=RunControl)
 
     def __post_init__(self):
-        from .rocks.spec import CLUSTERS, cluster_spec
-
-        from .rocks.spec import ClusterSpec
-
         if not isinstance(self.cluster, ClusterSpec):   # a custom cluster (scenario files)
             check_choice("cluster", self.cluster, tuple(CLUSTERS))
         check_choice("shape", self.shape, SHAPES)
         if self.contact is not None and not isinstance(self.contact, ContactModel):
             raise FlumeInputError("contact", type(self.contact).__name__, "a ContactModel or None")
-        if self.contact is None or _default_of_another_shape(self.contact, self.shape):
-            object.__setattr__(self, "contact", _calibrated_for_flume(self.shape))
         # integers only: seed=2.0 would hash to a run of its own, the same as seed=2's
         _integer("seed", self.seed, 0, 2**31 - 1)
         _integer("spheres_per_clump", self.spheres_per_clump, 1, 200)
@@ -119,17 +109,22 @@ class Scenario:
         if not isinstance(self.flume, Flume):
             raise FlumeInputError("flume", type(self.flume).__name__, "a geometry.Flume")
 
+    @property
+    def contact_model(self) -> ContactModel:
+        """The contact this scenario runs with: ``contact``, or ``default_contact(shape)``."""
+        return self.contact if self.contact is not None else default_contact(self.shape)
+
     def replace(self, **changes) -> "Scenario":
-        """A changed copy.  A default (calibrated) contact follows a change of shape."""
-        if ("shape" in changes and "contact" not in changes
-                and self.contact.source.startswith(CALIBRATED_SOURCE)   # not Table 6 chosen
-                and self.contact == ContactModel.calibrated(self.shape)):
-            changes["contact"] = None
+        """A changed copy (``dataclasses.replace``): a default contact (None) follows a change
+        of shape, a contact given stays."""
         return dataclasses.replace(self, **changes)
 
     def to_params(self) -> dict:
-        """Plain, JSON-able parameters: what the run directory's hash is made of."""
-        return dataclasses.asdict(self)
+        """Plain, JSON-able parameters: what the run directory's hash is made of (the contact
+        resolved, so a run's key holds the values it ran with)."""
+        params = dataclasses.asdict(self)
+        params["contact"] = dataclasses.asdict(self.contact_model)
+        return params
 
     @property
     def label(self) -> str:

@@ -35,6 +35,7 @@ import numpy as np
 import pandas as pd
 import tomli_w
 
+from .calibrated import calibrated_contact
 from .contact import ContactModel
 from .errors import FlumeInputError, ReadError
 from .geometry import Flume
@@ -300,7 +301,7 @@ def _contact(doc: dict, shape: str, where: str, base_dir: Path) -> ContactModel:
     base = doc.pop("base", "calibrated")
     if base not in CONTACT_BASES:
         raise FlumeInputError(f"{where}: [contact] base", base, "one of 'calibrated', 'table6'")
-    contact = ContactModel.calibrated(shape) if base == "calibrated" else ContactModel()
+    contact = calibrated_contact(shape) if base == "calibrated" else ContactModel()
     changes = {}
     if "file" in doc:
         p = Path(doc.pop("file"))
@@ -365,7 +366,7 @@ def scenario_to_dict(sf: ScenarioFile | Scenario, pad: PadSettings | None = None
     # every contact value explicit (a later recalibration must not change a repeated run);
     # None means "the flume surface's value" and is left out (TOML has no null)
     doc["contact"] = {"base": "table6", "model": _model_ref(sf.model),
-                      **{k: v for k, v in dataclasses.asdict(s.contact).items() if v is not None}}
+                      **{k: v for k, v in dataclasses.asdict(s.contact_model).items() if v is not None}}
     doc["sensor"] = dataclasses.asdict(sf.pad)
     doc["control"] = dataclasses.asdict(s.control)
     return doc

@@ -21,8 +21,9 @@ from pathlib import Path
 import pandas as pd
 
 from liggghts_flume.errors import ReadError
+from liggghts_flume.paths import data_path
 
-MEASURED_DIR = Path(__file__).resolve().parent.parent / "inputs" / "measured"
+MEASURED_DIR = data_path("measured")
 
 CLUSTERS = ("C1", "C2")
 LOCATIONS = ("wall", "base")

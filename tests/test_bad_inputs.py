@@ -314,7 +314,7 @@ def _small(seeds):
 
 def _calibrated(name, shape="clumps"):
     def call(files):
-        from liggghts_flume.calibration import calibrated_contact
+        from liggghts_flume.calibrated import calibrated_contact
         return calibrated_contact(shape, files[name])
     return call
 

@@ -8,6 +8,7 @@ import shutil
 import numpy as np
 import pytest
 
+from liggghts_flume import calibrated
 from liggghts_flume import calibration as cal
 from liggghts_flume.cli import main
 from liggghts_flume.contact import ContactModel, cor_from_damping_ratio, damping_ratio_from_cor
@@ -105,14 +106,14 @@ rolling_friction = 0.0765
 def calibrated_file(tmp_path, monkeypatch):
     path = tmp_path / "calibrated.toml"
     path.write_text(CALIBRATED)
-    monkeypatch.setattr(cal, "CALIBRATED_PATH", path)
+    monkeypatch.setattr(calibrated, "CALIBRATED_PATH", path)
     return path
 
 
 def test_the_calibrated_file_is_read_and_used_by_a_flume_run(calibrated_file, tmp_path):
     scenario = reduced_scenario()
     assert scenario.shape == "clumps"
-    c = scenario.contact
+    c = scenario.contact_model
     assert c.restitution_input == 0.123456 and c.friction == 0.654321 and c.no_tension
     assert c.damping_ratio == pytest.approx(damping_ratio_from_cor(0.123456))
     assert c.source.startswith("inputs/calibrated.toml [clumps]")
@@ -128,23 +129,23 @@ def test_spheres_get_their_own_calibration_and_an_explicit_contact_wins(calibrat
                                                                          tmp_path):
     clumps = Scenario()
     spheres = clumps.replace(shape="spheres")
-    assert spheres.contact.rolling_friction == 0.0765 and spheres.contact.restitution == 0.2
+    assert spheres.contact_model.rolling_friction == 0.0765 and spheres.contact_model.restitution == 0.2
     via_dataclasses = dataclasses.replace(clumps, shape="spheres")
-    assert via_dataclasses.contact == spheres.contact
+    assert via_dataclasses.contact_model == spheres.contact_model
     write_flume_inputs(reduced_scenario(shape="spheres"), tmp_path / "run")
     deck = (tmp_path / "run" / "in.liggghts").read_text()
     assert "coefficientRollingFriction peratomtypepair 4 0.0765" in deck
     assert "rolling_friction epsd2" in deck
     own = Scenario(contact=ContactModel(friction=0.5, restitution=0.25))
-    assert own.contact.friction == 0.5 and own.contact.source == "Table 6 (uncalibrated)"
+    assert own.contact_model.friction == 0.5 and own.contact_model.source == "Table 6 (uncalibrated)"
     assert own.to_params() != clumps.to_params()
 
 
 def test_without_the_file_a_flume_run_is_an_error_and_table_6_a_choice(tmp_path, monkeypatch):
     # issue 13: an absent calibration no longer falls back to Table 6 silently
-    monkeypatch.setattr(cal, "CALIBRATED_PATH", tmp_path / "absent.toml")
+    monkeypatch.setattr(calibrated, "CALIBRATED_PATH", tmp_path / "absent.toml")
     with pytest.raises(FlumeInputError, match=r"absent.toml: no calibration of clumps"):
-        Scenario()
+        Scenario().contact_model
     table6 = Scenario(contact=ContactModel())
     assert table6.contact == ContactModel()
     assert table6.replace(shape="spheres").contact == ContactModel()   # a choice, kept
@@ -153,9 +154,9 @@ def test_without_the_file_a_flume_run_is_an_error_and_table_6_a_choice(tmp_path,
 def test_a_malformed_calibrated_file_is_a_clear_error(tmp_path, monkeypatch):
     path = tmp_path / "calibrated.toml"
     path.write_text("[clumps.drop]\nrestitution = 0.3\n")
-    monkeypatch.setattr(cal, "CALIBRATED_PATH", path)
+    monkeypatch.setattr(calibrated, "CALIBRATED_PATH", path)
     with pytest.raises(ReadError, match="damping_ratio"):
-        Scenario()
+        Scenario().contact_model
 
 
 def test_the_heap_test_takes_only_the_drop_damping(calibrated_file):
@@ -166,10 +167,10 @@ def test_the_heap_test_takes_only_the_drop_damping(calibrated_file):
 
 
 def test_the_committed_calibration_is_what_flume_runs_use():
-    data = cal.read_calibrated()
+    data = calibrated.read_calibrated()
     for shape in ("clumps", "spheres"):        # the file is committed: both sections exist
         assert {"drop", "heap"} <= set(data.get(shape, {})), shape
-        c = Scenario(shape=shape).contact
+        c = Scenario(shape=shape).contact_model
         assert c.restitution == data[shape]["drop"]["restitution"]
         assert c.friction == data[shape]["heap"]["friction"]
         assert c.rolling_friction == data[shape]["heap"]["rolling_friction"]
@@ -177,12 +178,12 @@ def test_the_committed_calibration_is_what_flume_runs_use():
 
 def test_write_and_read_round_trip(tmp_path):
     path = tmp_path / "c.toml"
-    cal.write_calibrated({"clumps": {"drop": {"restitution": np.float64(0.3), "damping_ratio": 0.36,
+    calibrated.write_calibrated({"clumps": {"drop": {"restitution": np.float64(0.3), "damping_ratio": 0.36,
                                               "no_tension": True, "skipped": math.nan}}}, path)
     assert path.read_text().startswith("# Calibrated contact parameters")
-    data = cal.read_calibrated(path)
+    data = calibrated.read_calibrated(path)
     assert data["clumps"]["drop"]["restitution"] == 0.3 and "skipped" not in data["clumps"]["drop"]
-    assert cal.calibrated_contact("clumps", path).restitution == 0.3
+    assert calibrated.calibrated_contact("clumps", path).restitution == 0.3
 
 
 # --- the measurement and the sweep machinery, without the solver ---------------------------

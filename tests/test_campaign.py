@@ -52,8 +52,8 @@ def test_paper_grid_is_144_distinct_runs_with_the_default_contact():
     assert {k[2] for k in keys} == {0.0, 0.25, 0.40, 0.60}
     assert {k[4] for k in keys} == {1, 2, 3}
     for shape in ("spheres", "clumps"):
-        default = Scenario(shape=shape).contact
-        assert all(s.contact == default for s in g if s.shape == shape)
+        default = Scenario(shape=shape).contact_model
+        assert all(s.contact_model == default for s in g if s.shape == shape)
     assert len({s.to_params().__repr__() for s in g}) == 144
 
 
@@ -151,12 +151,12 @@ def test_a_run_that_loses_a_stone_is_retried_at_a_finer_step(tmp_path, monkeypat
     from liggghts_flume.errors import StonesLost
 
     scenario = reduced_scenario(shape="spheres", seed=5)
-    assert scenario.contact.timestep_safety < execute.RETRY_TIMESTEP_SAFETY
+    assert scenario.contact_model.timestep_safety < execute.RETRY_TIMESTEP_SAFETY
     real, calls = flume_mod.run_flume, []
 
     def losing_at_the_default_step(sc, **kw):
-        calls.append(sc.contact.timestep_safety)
-        if sc.contact.timestep_safety < execute.RETRY_TIMESTEP_SAFETY:
+        calls.append(sc.contact_model.timestep_safety)
+        if sc.contact_model.timestep_safety < execute.RETRY_TIMESTEP_SAFETY:
             raise StonesLost("LIGGGHTS failed (exit code 1)", None,
                              "ERROR: Lost atoms: original 4 current 3")
         return real(sc, **kw)
@@ -164,7 +164,7 @@ def test_a_run_that_loses_a_stone_is_retried_at_a_finer_step(tmp_path, monkeypat
     monkeypatch.setattr(flume_mod, "run_flume", losing_at_the_default_step)
     store = str(tmp_path / "runs")
     row = execute.run_task(scenario, store)
-    assert calls == [scenario.contact.timestep_safety, execute.RETRY_TIMESTEP_SAFETY]
+    assert calls == [scenario.contact_model.timestep_safety, execute.RETRY_TIMESTEP_SAFETY]
     assert row["timestep_safety"] == execute.RETRY_TIMESTEP_SAFETY and row["n_stones_lost"] == 0
     calls.clear()                      # resumed: the retry is found, the original not re-run
     assert execute.run_task(scenario, store) == row and calls == []
@@ -179,7 +179,7 @@ def test_a_run_that_loses_a_stone_is_retried_at_a_finer_step(tmp_path, monkeypat
     assert calls == [] and out["run_dir"] == row["run_dir"] and out["observations"][0]["wall"] > 0
     other = scenario.replace(seed=6)
     out = _task(other, store, (SensorSettings(),))
-    assert calls == [other.contact.timestep_safety, execute.RETRY_TIMESTEP_SAFETY]
+    assert calls == [other.contact_model.timestep_safety, execute.RETRY_TIMESTEP_SAFETY]
     assert out["run_dir"] != row["run_dir"] and out["observations"][0]["wall"] >= 0
 
 

@@ -66,9 +66,9 @@ def test_effects_parse_to_checked_values():
 def test_a_cause_changes_the_scenario_or_the_sensor_only():
     sc = get_scenario("small")
     s = sc.scenario("C1", 30.0, 0.25, 1)
-    assert get_cause("rolling_friction").apply_run(s, 0.4).contact.rolling_friction == 0.4
-    assert get_cause("friction").apply_run(s, 0.7).contact.wall_friction_input == 0.7
-    assert get_cause("friction").apply_run(s, 0.7).contact.friction == s.contact.friction
+    assert get_cause("rolling_friction").apply_run(s, 0.4).contact_model.rolling_friction == 0.4
+    assert get_cause("friction").apply_run(s, 0.7).contact_model.wall_friction_input == 0.7
+    assert get_cause("friction").apply_run(s, 0.7).contact_model.friction == s.contact_model.friction
     assert get_cause("bed").apply_run(s, "smooth").flume.bed == "smooth"
     assert get_cause("shape").apply_run(s, "clumps").shape == "clumps"
     assert get_cause("sensor_window").apply_run(s, 0.05) == s

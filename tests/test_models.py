@@ -34,7 +34,7 @@ def test_an_adopted_model_reads_back_with_its_values_and_provenance(tmp_path):
     assert m.provenance["runout_friction"]["ci"] == [0.8, 1.05]
     s = m.apply(Scenario(shape="spheres"))
     assert s.contact.runout_friction_input == 0.91
-    assert s.contact.friction == Scenario(shape="spheres").contact.friction   # chute unchanged
+    assert s.contact.friction == Scenario(shape="spheres").contact_model.friction   # chute unchanged
     assert "integrating 50 ms" in m.pad.describe()
 
 

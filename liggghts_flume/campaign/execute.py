@@ -78,9 +78,9 @@ RETRY_TIMESTEP_SAFETY = 30.0
 
 def retry_scenario(scenario: Scenario) -> Scenario | None:
     """The finer-step Scenario a lost-stone run is retried with, or None if it already is."""
-    if scenario.contact.timestep_safety >= RETRY_TIMESTEP_SAFETY:
+    if scenario.contact_model.timestep_safety >= RETRY_TIMESTEP_SAFETY:
         return None
-    return scenario.replace(contact=replace(scenario.contact,
+    return scenario.replace(contact=replace(scenario.contact_model,
                                             timestep_safety=RETRY_TIMESTEP_SAFETY))
 
 

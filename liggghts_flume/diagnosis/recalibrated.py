@@ -14,82 +14,15 @@ from __future__ import annotations
 
 import argparse
 import time
-from dataclasses import dataclass
 from pathlib import Path
 
-from ..calibration import (ROOT, DropPlan, HeapPlan, calibrate_drop, calibrate_heap,
-                           calibrated_contact, calibration_model, read_calibrated,
-                           start_calibration_file)
-from ..errors import FlumeInputError
+from ..calibrated import calibration_model, start_calibration_file
+from ..calibration import DropPlan, HeapPlan, calibrate_drop, calibrate_heap
+from ..campaign.grid import ANGLES_DEG, CLUSTERS, OFFSETS_M, cell_scenario
 from ..scenario import Scenario
-
-
-@dataclass(frozen=True)
-class Recalibration:
-    """One re-calibrated model variant: the cause it is a value of, the value, its file."""
-
-    cause: str
-    value: object
-    file: str                          # relative to the repository root
-    model: tuple[tuple[str, object], ...]
-    shapes: tuple[str, ...]
-
-    @property
-    def path(self) -> Path:
-        return ROOT / self.file
-
-    @property
-    def name(self) -> str:
-        return f"{self.cause}={self.value}"
-
-
-RECALIBRATIONS = (
-    Recalibration("contact_law", "hertz", "inputs/calibrated-hertz.toml",
-                  (("normal_law", "hertz"),), ("spheres", "clumps")),
-    Recalibration("clump_resolution", 24, "inputs/calibrated-clumps24.toml",
-                  (("spheres_per_clump", 24),), ("clumps",)),
-    Recalibration("rolling_model", "epsd3", "inputs/calibrated-epsd3.toml",
-                  (("rolling_model", "epsd3"),), ("clumps",)),
-    Recalibration("rolling_model", "cdt", "inputs/calibrated-cdt.toml",
-                  (("rolling_model", "cdt"),), ("clumps",)),
-    Recalibration("clump_resolution", 48, "inputs/calibrated-clumps48.toml",
-                  (("spheres_per_clump", 48),), ("clumps",)),
-)
-
-
-def recalibration(cause: str, value) -> Recalibration:
-    for r in RECALIBRATIONS:
-        if r.cause == cause and r.value == value:
-            return r
-    known = ", ".join(r.name for r in RECALIBRATIONS if r.cause == cause)
-    raise FlumeInputError(cause, value, f"one of the re-calibrated variants ({known})")
-
-
-def recalibrated_scenario(scenario: Scenario, rec: Recalibration) -> Scenario:
-    """``scenario`` with ``rec``'s calibrated contact and clump resolution (spheres keep
-    the default resolution: it does not describe a sphere)."""
-    if scenario.shape not in rec.shapes:
-        raise FlumeInputError(rec.cause, rec.value,
-                              f"a variant calibrated for {', '.join(rec.shapes)}, "
-                              f"not {scenario.shape}")
-    if not calibrated(rec):
-        raise FlumeInputError(rec.cause, rec.value,
-                              f"a calibrated variant: {rec.file} lacks its drop and heap "
-                              "calibration (python -m liggghts_flume.diagnosis.recalibrated "
-                              f"{rec.name} --calibrate-only makes it)")
-    m = calibration_model(rec.path)
-    changes = {"contact": calibrated_contact(scenario.shape, rec.path)}
-    if scenario.shape == "clumps":
-        changes["spheres_per_clump"] = int(m["spheres_per_clump"])
-    return scenario.replace(**changes)
-
-
-def calibrated(rec: Recalibration) -> bool:
-    """Both tests of every shape of ``rec`` are in its file (the final drop included)."""
-    data = read_calibrated(rec.path)
-    return all("drop" in data.get(s, {}) and "heap" in data.get(s, {})
-               and data[s]["drop"].get("rolling_friction") == data[s]["heap"]["rolling_friction"]
-               for s in rec.shapes)
+from .recalibrations import (RECALIBRATIONS, Recalibration, calibrated,  # noqa: F401
+                             recalibrated_scenario, recalibration)
+from .variants import ensure_runs
 
 
 def calibrate(rec: Recalibration, *, store_root: str = "runs", workers: int | None = None
@@ -97,7 +30,7 @@ def calibrate(rec: Recalibration, *, store_root: str = "runs", workers: int | No
     """Drop, heap, drop again (as ``make calibrate``) into ``rec``'s file."""
     start_calibration_file(rec.path, dict(rec.model))
     n = int(calibration_model(rec.path)["spheres_per_clump"])
-    out = ROOT / "results" / "calibration" / rec.file.split("/")[-1].removesuffix(".toml")
+    out = Path("results") / "calibration" / rec.file.split("/")[-1].removesuffix(".toml")
     drop = DropPlan(shapes=rec.shapes, modes=(True,), spheres_per_clump=n)
     heap = HeapPlan(shapes=rec.shapes, spheres_per_clump=n)
     t0 = time.monotonic()
@@ -110,16 +43,12 @@ def calibrate(rec: Recalibration, *, store_root: str = "runs", workers: int | No
 
 def variant_grid(rec: Recalibration, seeds=(1,)) -> list[Scenario]:
     """The paper's 24 configurations of each of ``rec``'s shapes at its calibration."""
-    from ..campaign.grid import ANGLES_DEG, CLUSTERS, OFFSETS_M, cell_scenario
-
     return [recalibrated_scenario(cell_scenario(Scenario(), c, a, o, shape, s), rec)
             for shape in rec.shapes for c in CLUSTERS for a in ANGLES_DEG for o in OFFSETS_M
             for s in seeds]
 
 
 def main(argv=None) -> int:
-    from .variants import ensure_runs
-
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("names", nargs="*", help="variants, e.g. contact_law=hertz (default all)")
     p.add_argument("--store", default="runs")

@@ -15,6 +15,7 @@ from ..errors import DamagedRun, FlumeInputError
 from ..runstore import MANIFEST, RunStore
 from ..scenario import Scenario
 from .causes import get_cause
+from .recalibrations import RECALIBRATIONS
 
 
 def parse_variants(items: list[str] | None) -> dict[str, list]:
@@ -51,8 +52,6 @@ def variant_scenarios(variants: dict[str, list[float]], shapes=("spheres",), see
     """The grid's 24 configurations at each variant value, for ``shapes`` and ``seeds``; a
     re-calibrated choice's value (diagnosis/recalibrated.py) for the shapes it is calibrated
     for."""
-    from .recalibrated import RECALIBRATIONS
-
     out = []
     for name, values in variants.items():
         cause = get_cause(name)

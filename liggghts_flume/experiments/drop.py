@@ -53,7 +53,7 @@ import pandas as pd
 
 from ..contact import GRAVITY_M_S2, ContactModel, cor_from_damping_ratio, damping_ratio_from_cor
 from ..deck import contact_context, fmt, prime_seed, render, templates_digest
-from ..errors import SolverFailed, StonesLost, check_choice, check_int, check_positive, check_range
+from ..errors import FlumeInputError, SolverFailed, StonesLost, check_choice, check_int, check_positive, check_range
 from ..geometry.mesh2d import grid
 from ..geometry.meshes import join, planar_mesh, write_ascii_stl
 from ..rocks import build_cluster
@@ -96,7 +96,7 @@ class DropTest:
         check_range("damping_ratio", self.damping_ratio, 0.0, MAX_DAMPING_RATIO,
                     hi_open=True)
         if not isinstance(self.no_tension, bool):
-            check_choice("no_tension", self.no_tension, (True, False))
+            raise FlumeInputError("no_tension", self.no_tension, "one of True, False")
         check_range("drop_height_m", self.drop_height_m, 0.0, 20.0, lo_open=True, unit="m")
         check_int("n_orientations", self.n_orientations, 1, 1000)
         check_int("seed", self.seed, 0, 2**31 - 1)

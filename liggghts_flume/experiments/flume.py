@@ -81,7 +81,7 @@ def _settle_gamma(templates, tau_s: float) -> float:
 def write_flume_inputs(scenario: Scenario, run_dir: Path) -> dict:
     """Write meshes, templates, parts.json and the deck into ``run_dir``; return run facts."""
     run_dir = Path(run_dir)
-    flume, contact, control = scenario.flume, scenario.contact, scenario.control
+    flume, contact, control = scenario.flume, scenario.contact_model, scenario.control
     stl = flume.write_stl(run_dir / "meshes")
     names = list(stl)
     pads = list(flume.pad_names)

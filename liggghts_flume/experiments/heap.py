@@ -44,6 +44,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..calibrated import calibrated_contact
 from ..contact import ContactModel
 from ..deck import contact_context, fmt, render, templates_digest
 from ..errors import (FlumeInputError, SolverFailed, StonesLost, check_choice, check_int,
@@ -104,7 +105,6 @@ class HeapTest:
         check_int("spheres_per_clump", self.spheres_per_clump, 1, 200)
         if self.base_contact is None:
             # the drop-test damping only: the friction is what this test sets
-            from ..calibration import calibrated_contact
             object.__setattr__(self, "base_contact",
                                calibrated_contact(self.shape, parts=("drop",)))
         elif not isinstance(self.base_contact, ContactModel):

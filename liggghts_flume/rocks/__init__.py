@@ -8,7 +8,7 @@ Public API::
     generate_shapes(n_shapes, seed), load_shape_file(path)     # shapes.py
     pack_spheres(mesh, n_spheres, ...) -> Packing              # packing.py
     build_cluster(name, representation, seed, spheres_per_clump=12, shape_files=None) -> Cluster
-    Cluster.templates_table(), .write_sphere_files(dir), .gradation_report()
+    Cluster.templates_table(), .write_sphere_files(dir)
     gradation_report(cluster_or_name, seed=1) -> DataFrame     # report.py
 """
 

@@ -100,10 +100,6 @@ class Cluster:
             paths.append(p)
         return paths
 
-    def gradation_report(self) -> pd.DataFrame:
-        from .report import gradation_report
-        return gradation_report(self)
-
     def __eq__(self, other):
         if not isinstance(other, Cluster):
             return NotImplemented

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from .cluster import Cluster, build_cluster
 from .gradation import gradation_coefficients
 
 
@@ -28,8 +29,6 @@ def gradation_report(cluster, seed: int = 1) -> pd.DataFrame:
     size that Table 1's average diameter is compared with (see :mod:`.gradation`). Table 1's
     volume is a bulk volume; the others are solid volumes.
     """
-    from .cluster import Cluster, build_cluster
-
     if not isinstance(cluster, Cluster):
         cluster = build_cluster(cluster, "spheres", seed)
     spec = cluster.spec

@@ -109,10 +109,10 @@ class ContactCause(Cause):
     baseline_property: ClassVar[str]
 
     def baseline(self, scenario, sensors):
-        return float(getattr(scenario.contact, self.baseline_property))
+        return float(getattr(scenario.contact_model, self.baseline_property))
 
     def apply_run(self, scenario, value):
-        c = replace(scenario.contact, **{self.contact_field: float(self.check(value))})
+        c = replace(scenario.contact_model, **{self.contact_field: float(self.check(value))})
         return scenario.replace(contact=c)
 
 

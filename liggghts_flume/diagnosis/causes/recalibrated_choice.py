@@ -5,7 +5,7 @@ the drop- and heap-test calibration made for it, so a variant is judged at its b
 the baseline's calibration.  Need new runs (and, once, their calibration)."""
 
 from . import Cause, register
-from ..recalibrated import recalibrated_scenario, recalibration
+from ..recalibrations import recalibrated_scenario, recalibration
 
 
 class RecalibratedChoice(Cause):
