@@ -7,6 +7,7 @@
     flume run    FILE                                  the case of a scenario file
     flume sweep  SWEEP.toml [--out DIR]                a base scenario, values to vary, seeds
     flume chart  SWEEP_DIR [--force sensed|raw]        the design chart of a sweep
+    flume deck   [scenario options] --out DIR          one case's inputs, without running it
     flume plot   RUN_DIR [--out DIR]                   figures of a finished run
     flume demo   [--out results/demo]                  the default case end to end
     flume campaign [--small] [--workers N] [--scheduler ADDRESS] [--seeds 3] [--out DIR]
@@ -174,6 +175,23 @@ def cmd_run(a) -> int:
     if getattr(a, "export", False):
         _export(record.path, None, 1, model)
     return rc
+
+
+def cmd_deck(a) -> int:
+    """The inputs of one flume run (deck, meshes, stone templates) without running LIGGGHTS:
+    what ``flume run`` would give the solver, to read or to run by hand."""
+    from .experiments.flume import write_flume_inputs
+    from .models import load_model
+
+    scenario = load_model(a.model).apply(_scenario(a))
+    out = Path(a.out)
+    if out.exists() and any(out.iterdir()):
+        raise FlumeInputError("--out", a.out, "a new or empty directory")
+    write_flume_inputs(scenario, out)
+    print(f"{out / 'in.liggghts'}: the deck of {scenario.label} "
+          f"(contact: {scenario.contact_model.source}); run it with: cd {out} && liggghts -in "
+          "in.liggghts")
+    return 0
 
 
 def cmd_plot(a) -> int:
@@ -397,6 +415,12 @@ def build_parser() -> argparse.ArgumentParser:
     _scenario_args(p)
     p.add_argument("--out", default=None, help="report directory (default RUN_DIR/report)")
     p.set_defaults(func=cmd_run, outputs={"store": "dir", "out": "dir"})
+
+    p = sub.add_parser("deck", help="write one flume case's inputs (deck, meshes, stones) "
+                                    "without running LIGGGHTS")
+    _scenario_args(p)
+    p.add_argument("--out", required=True, help="a new or empty directory")
+    p.set_defaults(func=cmd_deck, outputs={"out": "dir"})
 
     p = sub.add_parser("plot", help="summary and figures of a finished run")
     p.add_argument("run_dir")

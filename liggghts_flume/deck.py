@@ -10,6 +10,7 @@ from pathlib import Path
 import jinja2
 
 from . import __version__
+from .errors import FlumeInputError
 from .paths import data_path
 
 TEMPLATE_DIR = data_path("templates")
@@ -39,20 +40,42 @@ def render(template: str, **context) -> str:
 
 
 PACKAGE_DIR = Path(__file__).resolve().parent
-# What a run's inputs are made of: a change to any of these re-runs, nothing else does.
-_INPUT_SOURCES = ("geometry/*.py", "rocks/*.py", "contact.py", "deck.py", "scenario.py",
-                  "experiments/flume.py")
+# What each experiment's inputs are made of (templates, then the package's modules that write
+# them): a change to any of these re-runs that experiment's runs, and nothing else does.  The
+# stones (rocks/) and the contact (contact.py) are written by every experiment; the heap test
+# takes the drop test's meshes and the flume's cluster insertion.
+INPUT_SOURCES = {
+    "flume": ("templates/common.j2", "templates/flume.in.j2", "geometry/*.py", "rocks/*.py",
+              "contact.py", "deck.py", "scenario.py", "experiments/flume.py"),
+    "drop": ("templates/common.j2", "templates/drop.in.j2", "geometry/mesh2d.py",
+             "geometry/meshes.py", "rocks/*.py", "contact.py", "deck.py", "experiments/drop.py"),
+    "heap": ("templates/common.j2", "templates/heap.in.j2", "geometry/*.py", "rocks/*.py",
+             "contact.py", "deck.py", "scenario.py", "experiments/flume.py",
+             "experiments/drop.py", "experiments/heap.py"),
+}
 
 
-@lru_cache(maxsize=1)
-def templates_digest() -> str:
-    """Hash of every deck template and of the code that writes a flume run's inputs: part of
-    each run's key, so a changed deck (or mesh, stone or contact code) is re-run."""
+def source_files(experiment: str) -> list[Path]:
+    """The files ``templates_digest(experiment)`` hashes, in the order it hashes them."""
+    if experiment not in INPUT_SOURCES:
+        raise FlumeInputError("experiment", experiment, "one of " + ", ".join(INPUT_SOURCES))
+    files = []
+    for pattern in INPUT_SOURCES[experiment]:
+        base, _, rest = pattern.partition("/")
+        found = (sorted(TEMPLATE_DIR.glob(rest)) if base == "templates"
+                 else sorted(PACKAGE_DIR.glob(pattern)))
+        if not found:
+            raise FlumeInputError("INPUT_SOURCES", pattern, "a pattern that names a file")
+        files += found
+    return files
+
+
+@lru_cache(maxsize=None)
+def templates_digest(experiment: str) -> str:
+    """Hash of ``experiment``'s deck templates and of the code that writes its inputs: part
+    of each of its run keys, so a changed deck (or mesh, stone or contact code) is re-run."""
     h = hashlib.sha256()
-    files = sorted(TEMPLATE_DIR.glob("*.j2"))
-    for pattern in _INPUT_SOURCES:
-        files += sorted(PACKAGE_DIR.glob(pattern))
-    for path in files:
+    for path in source_files(experiment):
         h.update(path.name.encode() + b"\0" + path.read_bytes())
     return h.hexdigest()[:16]
 

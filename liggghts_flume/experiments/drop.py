@@ -490,7 +490,7 @@ def run_drop(test: DropTest, *, store: RunStore | None = None, profile: Profile 
     store = store or RunStore("runs")
     profile = profile or Profile()
     version = liggghts_version(profile.binary)
-    key = {"experiment": "drop", "deck_templates": templates_digest(), **test.to_params()}
+    key = {"experiment": "drop", "deck_templates": templates_digest("drop"), **test.to_params()}
 
     def produce(tmp: Path) -> dict:
         facts = write_drop_inputs(test, tmp)

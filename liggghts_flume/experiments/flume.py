@@ -257,5 +257,5 @@ def run_flume(scenario: Scenario, *, store: RunStore | None = None,
 
 def run_key(scenario: Scenario) -> dict:
     """What a flume run's directory is named by: the Scenario and the digest of the deck
-    templates and input-writing code (deck.templates_digest)."""
-    return {"experiment": "flume", "deck_templates": templates_digest(), **scenario.to_params()}
+    templates and input-writing code (deck.templates_digest("flume"))."""
+    return {"experiment": "flume", "deck_templates": templates_digest("flume"), **scenario.to_params()}

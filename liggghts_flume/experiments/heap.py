@@ -338,7 +338,7 @@ def run_heap(test: HeapTest, *, store: RunStore | None = None, profile: Profile 
     store = store or RunStore("runs")
     profile = profile or Profile()
     version = liggghts_version(profile.binary)
-    key = {"experiment": "heap", "deck_templates": templates_digest(), **test.to_params()}
+    key = {"experiment": "heap", "deck_templates": templates_digest("heap"), **test.to_params()}
 
     def produce(tmp: Path) -> dict:
         facts = write_heap_inputs(test, tmp)

@@ -21,6 +21,7 @@ import pickle
 
 import time
 from dataclasses import dataclass, field
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -28,6 +29,7 @@ import pandas as pd
 
 from ..errors import FlumeInputError, check_choice, check_int, check_range
 from .gradation import fit_gradation, generate_stone_sizes, rng_for
+from . import packing as packing_module
 from .packing import Packing, pack_spheres
 from .shapes import RockShape, generate_shapes, load_shape_files
 from .spec import ClusterSpec, cluster_spec
@@ -127,14 +129,24 @@ _PACK_CACHE: dict[tuple, Packing] = {}
 
 def _disk_cache_dir() -> Path | None:
     """Where packings persist between processes (each flume run is a new process and packing
-    C1's four shapes costs ~5 s): $LIGGGHTS_FLUME_CACHE, else ~/.cache/liggghts-flume;
-    'off' disables it.  Entries are keyed by the shape mesh's hash and every parameter."""
-    where = os.environ.get("LIGGGHTS_FLUME_CACHE", str(Path.home() / ".cache" / "liggghts-flume"))
+    C1's four shapes costs ~5 s): $LIGGGHTS_FLUME_CACHE, else the platform's cache directory
+    ($XDG_CACHE_HOME, default ~/.cache) /liggghts-flume; 'off' disables it.  Entries are keyed
+    by the packing code's hash, the shape mesh's hash and every parameter."""
+    default = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "liggghts-flume"
+    where = os.environ.get("LIGGGHTS_FLUME_CACHE", str(default))
     return None if where == "off" else Path(where)
 
 
+@lru_cache(maxsize=1)
+def packing_code_digest() -> str:
+    """Hash of the code that packs spheres into a mesh (rocks/packing.py): part of every
+    packing cache key, so a changed packing is packed again, never read from the cache."""
+    return hashlib.sha256(Path(packing_module.__file__).read_bytes()).hexdigest()[:16]
+
+
 def _packing(shape: RockShape, n_spheres, min_radius_ratio, overlap, resolution, match_volume) -> Packing:
-    key = (shape.key, n_spheres, min_radius_ratio, overlap, resolution, match_volume)
+    key = (packing_code_digest(), shape.key, n_spheres, min_radius_ratio, overlap, resolution,
+           match_volume)
     if key in _PACK_CACHE:
         return _PACK_CACHE[key]
     cache = _disk_cache_dir()
@@ -150,7 +162,8 @@ def _packing(shape: RockShape, n_spheres, min_radius_ratio, overlap, resolution,
                     raise TypeError(type(packing).__name__)
                 _PACK_CACHE[key] = packing
                 return packing
-            except Exception as err:      # noqa: BLE001 - any unreadable entry: pack again
+            except (OSError, EOFError, pickle.UnpicklingError, AttributeError, ImportError,
+                    TypeError) as err:      # an unreadable or stale entry: pack again
                 # A cache entry only: packing again gives the same spheres (it is
                 # deterministic); the entry is replaced below.  Said, not silent.
                 logging.getLogger("liggghts_flume").warning(

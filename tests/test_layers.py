@@ -1,0 +1,27 @@
+"""The layering (issue 12, item 2), written as import-linter contracts in pyproject.toml and
+checked here, so every test run (and CI) enforces it: no module imports a layer above its
+own, contact/geometry/rocks import nothing of the runs, postproc never imports the runner."""
+
+from __future__ import annotations
+
+import ast
+import subprocess
+import sys
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+def test_import_linter_contracts_are_kept():
+    lint = Path(sys.executable).parent / "lint-imports"
+    assert lint.exists(), "import-linter is a test dependency: pip install -e '.[test]'"
+    out = subprocess.run([str(lint), "--no-cache", "--no-logo"], cwd=REPO, capture_output=True,
+                         text=True, timeout=300)
+    assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-2000:]
+    assert "3 kept, 0 broken" in out.stdout, out.stdout[-2000:]
+
+
+def test_contact_imports_only_the_validators():
+    tree = ast.parse((REPO / "liggghts_flume" / "contact.py").read_text())
+    project = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.level}
+    assert project == {"errors"}
