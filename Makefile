@@ -9,7 +9,7 @@ STAMP   := $(VENV)/.installed
 SUDO    := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 APT     := DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get
 
-.PHONY: recalibrate install system-deps demo worked-example test test-diagnosis test-slow meshes calibrate bench campaign campaign-small campaign-extended diagnose diagnose-rerun diagnose-round1 diagnose-small clean distclean
+.PHONY: recalibrate install system-deps demo worked-example test test-package test-diagnosis test-slow meshes calibrate bench campaign campaign-small campaign-extended diagnose diagnose-rerun diagnose-round1 diagnose-small clean distclean
 
 ## system-deps: LIGGGHTS (Debian's liggghts) and the GL/EGL libraries off-screen pyvista needs
 system-deps:
@@ -42,6 +42,10 @@ demo: install
 ## test: the default tier (unit tests and small real LIGGGHTS runs)
 test: install
 	$(VENV)/bin/pytest -q
+
+## test-package: the wheel built, installed in a temporary venv, flume run from it (~30 s)
+test-package: install
+	$(VENV)/bin/pytest -q -m slow tests/test_package.py
 
 ## test-diagnosis: the hidden-effect tests of the model criticism (CI runs them after make test)
 test-diagnosis: install

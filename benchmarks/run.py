@@ -32,6 +32,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from liggghts_flume.contact import ContactModel  # noqa: E402
+from liggghts_flume.errors import SolverFailed  # noqa: E402
 from liggghts_flume.experiments.flume import run_flume, write_flume_inputs  # noqa: E402
 from liggghts_flume.geometry import Flume  # noqa: E402
 from liggghts_flume.runner import Profile, liggghts_version  # noqa: E402
@@ -61,7 +62,7 @@ def liggghts_seconds(run_dir: Path, deck: str, extra: list[str]) -> float:
                          capture_output=True, text=True, errors="replace")
     dt = time.perf_counter() - t0
     if out.returncode != 0 or "ERROR" in out.stdout:
-        raise RuntimeError(f"{deck} failed in {run_dir}: {out.stdout[-600:]}")
+        raise SolverFailed(f"{deck} failed", run_dir, log_tail=out.stdout[-600:])
     return dt
 
 
@@ -183,7 +184,7 @@ def bench_timestep_margin(base: Scenario, work: Path, safeties: list[float]) -> 
                                    (d / "screen.txt").read_text()).group(1))
             ok = vmax < 20.0
             rows.append({"safety": sf, "timestep_s": m["timestep_s"], "ok": ok, "vmax_end": vmax})
-        except Exception as err:  # a blown-up run is the answer here, recorded as such
+        except SolverFailed as err:  # a blown-up run is the answer here, recorded as such
             rows.append({"safety": sf, "ok": False, "error": str(err).splitlines()[0][:200]})
     stable = [r for r in rows if r["ok"]]
     chosen = base.contact_model.timestep_safety

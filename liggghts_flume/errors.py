@@ -90,6 +90,26 @@ class StonesLost(SolverFailed):
     """Stones left the simulation domain (or were never inserted)."""
 
 
+class RunsFailed(FlumeError, RuntimeError):
+    """Some runs of a study (a sweep) failed; the others' results were written.  ``failures``
+    holds what each failed run was and why."""
+
+    def __init__(self, message: str, failures: list):
+        self.failures = failures
+        super().__init__(message)
+
+
+class CampaignFailed(RunsFailed):
+    """Some runs of a campaign failed; the others' results were written."""
+
+    def __init__(self, failures: list, out: Path):
+        lines = [f"  {k['cluster']} {k['shape']} {k['angle_deg']:g} deg x={k['offset_m']:g} m "
+                 f"seed {k['seed']}: {type(e).__name__}: {str(e).splitlines()[0]}"
+                 for k, e in failures]
+        super().__init__(f"{len(failures)} run(s) failed (results of the others in {out}):\n"
+                         + "\n".join(lines), failures)
+
+
 # --- validators: each returns the value (as float/int) or raises FlumeInputError ---
 
 def check_range(name: str, value, lo: float | None = None, hi: float | None = None, *,

@@ -20,6 +20,7 @@ import re
 import shutil
 import signal
 import subprocess
+import tempfile
 import sys
 import threading
 import time
@@ -55,11 +56,10 @@ class Profile:
 
 
 @lru_cache(maxsize=8)
-def liggghts_version(binary: str = "liggghts") -> str:
-    """The version string LIGGGHTS prints at start-up, e.g. 'LIGGGHTS-PUBLIC 3.8.0'."""
-    import tempfile
-
-    exe = Profile(binary).resolve()
+def liggghts_version(binary: str | None = None) -> str:
+    """The version string LIGGGHTS prints at start-up, e.g. 'LIGGGHTS-PUBLIC 3.8.0', of
+    ``binary`` (None: the Profile's, i.e. $LIGGGHTS_BINARY or ``liggghts``)."""
+    exe = (Profile() if binary is None else Profile(binary)).resolve()
     # -log none in a scratch directory: the probe writes nothing where it is called from
     with tempfile.TemporaryDirectory(prefix="liggghts-version-") as tmp:
         out = subprocess.run([exe, "-log", "none"], input="", capture_output=True, text=True,

@@ -9,16 +9,13 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+import pandas as pd
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
+from liggghts_flume.contact import cor_from_damping_ratio
 
-from liggghts_flume.contact import cor_from_damping_ratio  # noqa: E402
-
-from .readers import read_dump_custom  # noqa: E402
+from .readers import read_dump_custom
+from .plotting import pyplot
 
 SHAPE_STYLE = {"spheres": dict(marker="o", color="C0"), "clumps": dict(marker="s", color="C3")}
 
@@ -27,6 +24,7 @@ def plot_drop_sweep(table: pd.DataFrame, calibrated: dict, out: Path, *,
                     target: tuple[float, float] = (0.30, 0.01)) -> Path:
     """Kinematic COR (mean +- SD of the ensemble) against the damping ratio, both dashpot modes,
     spheres and clumps, with Eq. 19 and the measured band: the analog of Fig. 10."""
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(8, 5.6), constrained_layout=True)
     beta = np.linspace(0.0, 0.99, 200)
     ax.plot(beta, [cor_from_damping_ratio(b) for b in beta], color="k", lw=1.2,
@@ -84,6 +82,7 @@ def plot_heap_sweep(table: pd.DataFrame, calibrated: dict, out: Path, *,
     """Angle of repose against friction (no rolling friction) and against rolling friction
     (at ``rolling_at_friction``), spheres and clumps: single heaps, mean +- SD per point, the
     checks at the calibrated values and the measured band: the analog of Fig. 12."""
+    plt = pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(12.5, 5.2), constrained_layout=True, sharey=True)
     m, sd = target
     panels = [(axes[0], "friction sweep", "friction",
@@ -140,6 +139,7 @@ def plot_heap_sweep(table: pd.DataFrame, calibrated: dict, out: Path, *,
 def plot_heap_profile(run_dir: Path, out: Path, *, title: str = "") -> Path:
     """One heap: ray-cast height map from above, and its ring profile with the top-to-toe
     line and the flank's Theil-Sen line."""
+    plt = pyplot()
     from .repose import height_field, repose_angle
 
     run_dir = Path(run_dir)

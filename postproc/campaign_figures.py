@@ -17,16 +17,13 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
+import numpy as np
+import pandas as pd
 
 SHAPE_STYLE = {"spheres": dict(color="C0", marker="o"), "clumps": dict(color="C3", marker="s")}
 ANGLES = (30.0, 45.0, 60.0)
-from .travel_modes import MODES  # noqa: E402
+from .travel_modes import MODES
+from .plotting import pyplot
 
 # The paper's PFC3D clump values for C1 on the wall (its text; 28 and 9 N read as x = 0.25 m),
 # kept here too so that postproc does not import the campaign package.
@@ -54,6 +51,7 @@ def _sim(runs: pd.DataFrame, cluster: str, angle: float, shape: str, column: str
 
 
 def _panels(title: str, ylabel: str):
+    plt = pyplot()
     fig, axes = plt.subplots(1, 3, figsize=(13, 4.2), constrained_layout=True)
     fig.suptitle(title)
     for ax, angle in zip(axes, ANGLES):
@@ -86,6 +84,7 @@ def _legend(axes) -> None:
 
 
 def plot_wall(runs: pd.DataFrame, summary: pd.DataFrame, cluster: str, out: Path) -> Path:
+    plt = pyplot()
     fig, axes = _panels(f"Impact force on the wall, cluster {cluster} (analog of Fig. "
                         f"{14 if cluster == 'C1' else 15})", "sensed peak force on the wall (N)")
     for ax, angle in zip(axes, ANGLES):
@@ -107,6 +106,7 @@ def plot_wall(runs: pd.DataFrame, summary: pd.DataFrame, cluster: str, out: Path
 
 
 def plot_base(runs: pd.DataFrame, summary: pd.DataFrame, cluster: str, out: Path) -> Path:
+    plt = pyplot()
     fig, axes = _panels(f"Impact force on the landing surface, cluster {cluster} (analog of "
                         f"Fig. {16 if cluster == 'C1' else 17})", "sensed peak force on a base pad (N)")
     for ax, angle in zip(axes, ANGLES):
@@ -128,6 +128,7 @@ def plot_base(runs: pd.DataFrame, summary: pd.DataFrame, cluster: str, out: Path
 
 
 def plot_toe_vs_wall(runs: pd.DataFrame, summary: pd.DataFrame, out: Path) -> Path:
+    plt = pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), constrained_layout=True)
     fig.suptitle("Largest force near the toe (walls away from it) vs the wall force with the "
                  "wall at the toe (analog of Fig. 18)")
@@ -161,6 +162,7 @@ def plot_toe_vs_wall(runs: pd.DataFrame, summary: pd.DataFrame, out: Path) -> Pa
 
 
 def plot_travel_modes(runs: pd.DataFrame, out: Path) -> Path:
+    plt = pyplot()
     cols = [f"{m}_fraction" for m in MODES]
     d = runs.dropna(subset=cols)
     g = d.groupby(["cluster", "angle_deg", "shape"])[cols].mean().reset_index()

@@ -7,18 +7,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")          # where plotting starts, not at import
-    import matplotlib.pyplot as plt
-
-    return plt
+from .plotting import pyplot
 
 
 def plot_selection_path(report: dict, out: Path) -> Path:
-    plt = _plt()
+    plt = pyplot()
     steps = [("baseline", report["selection_path"][0])]
     steps += [("+ " + s["added"] + ("" if s["kept"] else " (not kept)"), s)
               for s in report["steps"]]
@@ -44,7 +37,7 @@ def plot_selection_path(report: dict, out: Path) -> Path:
 
 def plot_measured_vs_selected(cells: pd.DataFrame, report: dict, out: Path) -> Path:
     """Log axes, the 1:1 line, the lab's +-2 SD band; baseline and the selected model."""
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6, 6))
     m = cells["measured_mean_N"].to_numpy(float)
     sd = cells["measured_sd_N"].to_numpy(float)

@@ -145,10 +145,9 @@ def caption(force: str, sweep: dict, bands: dict[str, dict | None], n_seeds: lis
 def design_chart(sweep_dir: Path | str, out: Path | str | None = None, *, force: str = "sensed",
                  report_path: Path | str = REPORT) -> dict:
     """Draw the chart(s) of a sweep directory; write PNG, CSV and caption; return the paths."""
-    import matplotlib
+    from .plotting import pyplot
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     from liggghts_flume.sweep.plan import read_sweep_dir
 

@@ -12,12 +12,9 @@ import math
 import os
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
+import numpy as np
+import pandas as pd
+from .plotting import pyplot
 
 
 def _atomic(path: Path, text: str) -> None:
@@ -27,6 +24,7 @@ def _atomic(path: Path, text: str) -> None:
 
 
 def plot_residuals(cells: pd.DataFrame, out: Path) -> Path:
+    plt = pyplot()
     fig, axes = plt.subplots(1, 3, figsize=(13, 4), sharey=True)
     markers = {"wall": "o", "base": "s"}
     for loc, g in cells.groupby("location"):
@@ -52,6 +50,7 @@ def plot_residuals(cells: pd.DataFrame, out: Path) -> Path:
 
 
 def plot_profiles(ranking: list[dict], out: Path) -> Path:
+    plt = pyplot()
     n = len(ranking)
     cols = min(4, n)
     rows = int(math.ceil(n / cols))
@@ -82,6 +81,7 @@ def plot_profiles(ranking: list[dict], out: Path) -> Path:
 
 def plot_measured_vs_sim(cells: pd.DataFrame, preds: dict, best: str | None, estimate,
                          out: Path) -> Path:
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(5.2, 5))
     m = np.exp(cells["y"])
     ax.errorbar(cells["sim_baseline_N"], m, yerr=None, fmt="o", mfc="none", label="baseline")

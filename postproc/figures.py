@@ -4,19 +4,17 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from .sensor import SensedForce  # noqa: E402
+from .sensor import SensedForce
+from .plotting import pyplot
 
 
 def plot_force_history(t_s: np.ndarray, raw_N: np.ndarray, sensed: SensedForce, out: Path, *,
                        title: str, measured: tuple[float, float] | None = None,
                        raw_rate_hz: float | None = None) -> Path:
     """Raw (box-car at the deck's force rate) and sensed normal force on a pad against time."""
+    plt = pyplot()
     # fixed margins: constrained_layout measured 1.0 of the figure's 1.6 s on a C2 run
     fig, (ax, zoom) = plt.subplots(2, 1, figsize=(8, 6.5))
     fig.subplots_adjust(left=0.1, right=0.97, top=0.94, bottom=0.08, hspace=0.3)
@@ -54,6 +52,7 @@ def plot_pad_map(cell_force_N: np.ndarray, cell_area_m2: np.ndarray, n: int, siz
                  size_v_m: float, out: Path, *, title: str, capacity_pa: float,
                  u_label: str = "across the flume (m)", v_label: str = "height (m)") -> Path:
     """n x n map of the pad's cell pressures (kPa); cell k = i*n + j is row i along u."""
+    plt = pyplot()
     pressure_kpa = (np.asarray(cell_force_N) / np.asarray(cell_area_m2)).reshape(n, n) / 1e3
     fig, ax = plt.subplots(figsize=(7, 4.2))
     fig.subplots_adjust(left=0.1, right=0.98, top=0.9, bottom=0.12)

@@ -52,7 +52,7 @@ def _frames(path: Path, count_item: str, rows_item: str):
             continue
         step = int(lines[i + 1])
         if not lines[i + 2].startswith(f"ITEM: {count_item}"):
-            raise ValueError(f"expected 'ITEM: {count_item}' after step {step}")
+            raise ReadError(f"{path}: expected 'ITEM: {count_item}' after step {step}")
         n = int(lines[i + 3])
         j = i + 4
         while not lines[j].startswith(f"ITEM: {rows_item}"):
@@ -60,7 +60,7 @@ def _frames(path: Path, count_item: str, rows_item: str):
         columns = lines[j][len(f"ITEM: {rows_item}"):].split()
         rows = lines[j + 1:j + 1 + n]
         if len(rows) < n:
-            raise ValueError(f"frame at step {step} is truncated")
+            raise ReadError(f"{path}: frame at step {step} is truncated")
         yield step, columns, "\n".join(rows) + "\n", n
         i = j + 1 + n
 
@@ -81,6 +81,8 @@ def _read_dump(path: Path | str, count_item: str, rows_item: str, what: str,
             if n and (wanted is None or step in wanted):
                 blocks.append(block)
                 steps.append(np.full(n, step, dtype=np.int64))
+    except ReadError:
+        raise
     except (ValueError, IndexError) as err:  # a truncated or foreign file
         raise ReadError(f"{path}: malformed {what} ({err})") from None
     if columns is None:
@@ -147,5 +149,6 @@ def read_vtk(path: Path | str):
         raise ReadError(f"{path}: no such file (VTK)")
     try:
         return pv.read(path)
-    except Exception as err:  # pyvista raises bare Exceptions for unreadable files
+    except (ValueError, TypeError, KeyError, IndexError, AttributeError, OSError,
+            RuntimeError) as err:      # what pyvista/VTK raise for an unreadable file
         raise ReadError(f"{path}: not a readable VTK file ({err})") from err

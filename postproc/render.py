@@ -2,16 +2,12 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-# Off-screen before pyvista builds a render window; VTK then uses EGL/OSMesa without a display.
-os.environ.setdefault("PYVISTA_OFF_SCREEN", "true")
-# Straight to EGL: VTK otherwise tries X first and logs "bad X server connection" on headless hosts.
-os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
+from .plotting import pyvista
 
 # Sphere glyph facets: 8 x 6 rendered 0.69 s against 1.1 s at 16 x 12 (C1 frame, software EGL);
 # a stone is 10-20 px across in the 1400 x 900 frame, where the facets do not show.
@@ -21,9 +17,9 @@ GLYPH_THETA, GLYPH_PHI = 8, 6
 def render_frame(run_dir: Path, frame: pd.DataFrame, out: Path, *, title: str,
                  window_size=(1400, 900), hidden_parts=()) -> Path:
     """Render the flume meshes of ``run_dir/meshes`` and the spheres of one particle frame."""
-    import pyvista as pv
-
-    pv.OFF_SCREEN = True
+    # off screen with EGL, set here where rendering starts (VTK otherwise tries X first and
+    # logs "bad X server connection" on headless hosts)
+    pv = pyvista()
     plotter = pv.Plotter(off_screen=True, window_size=list(window_size))
     plotter.set_background("white")
     colours = {"bed": "#d9cbb8", "sheet": "#4a4a4a", "end_wall": "#bdbdbd", "sidewalls": "#9ecae1", "box": "#9ecae1",

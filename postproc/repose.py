@@ -42,7 +42,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import ndimage, stats
 
-from liggghts_flume.errors import FlumeInputError, check_int, check_positive, check_range
+from liggghts_flume.errors import FlumeInputError, NotMeasurable, check_int, check_positive, check_range
 
 COLLAPSE_LAYERS = 1.5   # a crest below 1.5 toe heights (one layer of stones) is no heap
 
@@ -147,7 +147,7 @@ def repose_angle(spheres, axis_xy=(0.0, 0.0), *, base_z: float = 0.0,
 
     dist, env = _envelope(d[inside], h[inside], ring, quantile)
     if not len(env) or env.max() <= 0.0:
-        raise ValueError("no sphere above the base in the sector: no heap to measure")
+        raise NotMeasurable("no sphere above the base in the sector: no heap to measure")
     c = int(np.argmax(env))
     if env[c] < COLLAPSE_LAYERS * toe:
         return ReposeFit(angle_deg=0.0, crest_height_m=float(env[c]),
@@ -158,7 +158,7 @@ def repose_angle(spheres, axis_xy=(0.0, 0.0), *, base_z: float = 0.0,
                          ring_used=np.zeros(len(dist), bool), collapsed=True)
     top = _top_to_toe(dist, env, toe, ring)
     if top is None:
-        raise ValueError(f"the profile does not fall below {toe / 2:.3g} m beyond its crest "
+        raise NotMeasurable(f"the profile does not fall below {toe / 2:.3g} m beyond its crest "
                          f"(at {dist[c]:.3f} m): no toe within {reach:.3f} m")
     angle, crest, toe_d = top
     used, slope, inter, s_lo, s_hi = _flank(dist, env, crest, toe_d)

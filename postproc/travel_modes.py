@@ -44,7 +44,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from liggghts_flume.errors import ReadError
+from liggghts_flume.errors import FlumeInputError, ReadError
 
 MODES = ("sliding", "rolling", "bouncing", "carried")
 REST = "rest"
@@ -76,8 +76,9 @@ def classify(v_cm, omega, r_c, gap_m, normal, criteria: TravelModeCriteria | Non
     gap = np.atleast_1d(np.asarray(gap_m, float))
     n = np.broadcast_to(np.asarray(normal, float), v.shape)
     if not (v.shape == w.shape == r.shape and gap.shape == (v.shape[0],)):
-        raise ValueError(f"classify: v_cm {v.shape}, omega {w.shape}, r_c {r.shape} must be (N, 3) "
-                         f"and gap_m {gap.shape} (N,)")
+        raise FlumeInputError("classify: v_cm, omega, r_c, gap_m shapes",
+                              f"{v.shape}, {w.shape}, {r.shape}, {gap.shape}",
+                              "(N, 3), (N, 3), (N, 3), (N,)")
     vn = np.einsum("ij,ij->i", v, n)
     v_t = v - vn[:, None] * n
     v_c = v + np.cross(w, r)
@@ -90,7 +91,7 @@ def classify(v_cm, omega, r_c, gap_m, normal, criteria: TravelModeCriteria | Non
     if touching is not None:
         touching = np.atleast_1d(np.asarray(touching, bool))
         if touching.shape != gap.shape:
-            raise ValueError(f"classify: touching {touching.shape} must be {gap.shape}")
+            raise FlumeInputError("classify: touching shape", touching.shape, f"{gap.shape}, as gap_m")
         carried = (gap > c.gap_tol_m) & (np.abs(vn) <= c.normal_speed_m_s) & touching
         labels[carried] = "carried"
     labels[np.linalg.norm(v, axis=1) < c.rest_speed_m_s] = REST

@@ -30,7 +30,7 @@ from typing import Callable, Iterator, Sequence
 import pandas as pd
 
 from ..experiments.flume import run_key
-from ..errors import FlumeInputError, Interrupted, StonesLost, check_int
+from ..errors import CampaignFailed, FlumeInputError, Interrupted, StonesLost, check_int  # noqa: F401
 from ..interrupts import call_in_worker, spawn_pool, stop_pool
 from ..runstore import RunStore
 from ..scenario import Scenario
@@ -48,16 +48,6 @@ def failure_record(key: dict, err: BaseException) -> dict:
             "run_dir": str(run_dir) if run_dir else None}
 
 
-class CampaignFailed(RuntimeError):
-    """Some runs of a campaign failed; the others' results were written."""
-
-    def __init__(self, failures: list[tuple[dict, BaseException]], out: Path):
-        self.failures = failures
-        lines = [f"  {k['cluster']} {k['shape']} {k['angle_deg']:g} deg x={k['offset_m']:g} m "
-                 f"seed {k['seed']}: {type(e).__name__}: {str(e).splitlines()[0]}"
-                 for k, e in failures]
-        super().__init__(f"{len(failures)} run(s) failed (results of the others in {out}):\n"
-                         + "\n".join(lines))
 
 
 def flume_run_key(scenario: Scenario) -> dict:

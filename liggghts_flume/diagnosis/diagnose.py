@@ -276,33 +276,30 @@ def evidence(cause: str, estimate, sc: DiagnosisScenario, run_dirs: dict) -> dic
     """Mechanism evidence for the winning cause from the runs that exist."""
     c = get_cause(cause)
     out = {"cause": cause}
-    try:
-        if c.needs_runs:
-            from postproc.run import FlumeRunResult
-            from postproc.travel_modes import run_travel_modes
+    if c.needs_runs:
+        from postproc.run import FlumeRunResult
+        from postproc.travel_modes import run_travel_modes
 
-            grid = [v for v in sc.grid(c)
-                    if v != c.baseline(sc.base, sc.sensors)]
-            if c.kind == "continuous":
-                near = min(grid, key=lambda v: abs(float(v) - float(estimate)))
-            else:
-                near = estimate
-            rows = []
-            for (kind, v, cfg), dirs in run_dirs.items():
-                if kind == "baseline" or (kind == cause and v == near):
-                    for d in dirs[:1]:
-                        tm = run_travel_modes(FlumeRunResult(d))
-                        rows.append({"model": "baseline" if kind == "baseline" else
-                                     f"{cause}={near}", "angle_deg": cfg[1],
-                                     **{k: tm.get(k) for k in tm if k.endswith("_fraction")
-                                        or k in ("sliding", "rolling", "bouncing", "carried")}})
-            df = pd.DataFrame(rows)
-            if not df.empty:
-                out["travel_modes"] = (df.groupby(["model", "angle_deg"]).mean(numeric_only=True)
-                                       .reset_index().to_dict(orient="records"))
+        grid = [v for v in sc.grid(c)
+                if v != c.baseline(sc.base, sc.sensors)]
+        if c.kind == "continuous":
+            near = min(grid, key=lambda v: abs(float(v) - float(estimate)))
         else:
-            out["note"] = ("a sensor-model cause: the runs are unchanged, only the pads' reading "
-                           "of them; compare raw and sensed peaks in the report's figure")
-    except Exception as exc:          # evidence is supporting material, never the verdict
-        out["error"] = f"{type(exc).__name__}: {exc}"
+            near = estimate
+        rows = []
+        for (kind, v, cfg), dirs in run_dirs.items():
+            if kind == "baseline" or (kind == cause and v == near):
+                for d in dirs[:1]:
+                    tm = run_travel_modes(FlumeRunResult(d))
+                    rows.append({"model": "baseline" if kind == "baseline" else
+                                 f"{cause}={near}", "angle_deg": cfg[1],
+                                 **{k: tm.get(k) for k in tm if k.endswith("_fraction")
+                                    or k in ("sliding", "rolling", "bouncing", "carried")}})
+        df = pd.DataFrame(rows)
+        if not df.empty:
+            out["travel_modes"] = (df.groupby(["model", "angle_deg"]).mean(numeric_only=True)
+                                   .reset_index().to_dict(orient="records"))
+    else:
+        out["note"] = ("a sensor-model cause: the runs are unchanged, only the pads' reading "
+                       "of them; compare raw and sensed peaks in the report's figure")
     return out

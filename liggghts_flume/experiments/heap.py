@@ -47,7 +47,7 @@ import numpy as np
 from ..calibrated import calibrated_contact
 from ..contact import ContactModel
 from ..deck import contact_context, fmt, render, templates_digest
-from ..errors import (FlumeInputError, SolverFailed, StonesLost, check_choice, check_int,
+from ..errors import (FlumeInputError, NotMeasurable, SolverFailed, StonesLost, check_choice, check_int,
                       check_positive, check_range)
 from ..runner import Profile, execute, liggghts_version
 from ..runstore import RunRecord, RunStore
@@ -354,7 +354,7 @@ def run_heap(test: HeapTest, *, store: RunStore | None = None, profile: Profile 
         try:
             fit = measure_heap(tmp, toe_height_m=facts["median_d_eq_m"])
             repose = fit.to_dict()
-        except ValueError as err:     # a heap too flat to have a flank: recorded, not hidden
+        except NotMeasurable as err:  # a heap too flat to have a flank: recorded, not hidden
             repose = {"angle_deg": float("nan"), "error": str(err)}
         (tmp / FILES["repose"]).write_text(json.dumps(repose, indent=1))
         return {"liggghts_version": version, **facts, **checked, "repose": repose}

@@ -19,6 +19,8 @@ import math
 import numpy as np
 from scipy.spatial import Delaunay, cKDTree
 
+from ..errors import MeshError
+
 
 def triangle_angles_deg(points: np.ndarray, tris: np.ndarray) -> np.ndarray:
     """(T, 3) interior angles (degrees) at each triangle's vertices; 2-D or 3-D points."""
@@ -237,7 +239,7 @@ def conforming_mesh(points, segments, inside, min_angle_deg: float = 25.0
     edges = {tuple(sorted(e)) for t in tris for e in ((t[0], t[1]), (t[1], t[2]), (t[2], t[0]))}
     missing = [s for s in ref.segs if s not in edges]
     if missing:  # a bug, not an input error: the domain's boundary would be wrong
-        raise RuntimeError(f"conforming_mesh lost {len(missing)} boundary segments")
+        raise MeshError(f"conforming_mesh lost {len(missing)} boundary segments")
     used = np.unique(tris)
     remap = -np.ones(len(p), dtype=np.int64)
     remap[used] = np.arange(used.size)

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import hashlib
 import itertools
+import struct
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -112,7 +113,8 @@ def load_shape_file(path, shape_id: int = 1) -> RockShape:
         raise FlumeInputError("shape_files", str(p), "an existing STL file")
     try:
         mesh = trimesh.load_mesh(p, file_type=p.suffix.lstrip(".").lower() or "stl")
-    except Exception as exc:  # trimesh raises many kinds
+    except (ValueError, TypeError, KeyError, IndexError, AttributeError, OSError,
+            struct.error) as exc:      # what trimesh raises for an unreadable file
         raise FlumeInputError("shape_files", str(p), f"a readable STL file ({type(exc).__name__}: {exc})") from None
     if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) < 4:
         raise FlumeInputError("shape_files", str(p), "an STL file holding one triangulated surface")

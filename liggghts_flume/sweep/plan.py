@@ -37,7 +37,7 @@ import pandas as pd
 
 from ..campaign.execute import DaskExecutor, LocalPool
 from ..campaign.results import write_csv_atomic, write_json_atomic
-from ..errors import FlumeInputError, ReadError, check_choice, check_int
+from ..errors import FlumeInputError, ReadError, RunsFailed, check_choice, check_int
 from ..runstore import RunStore
 from ..scenario_file import SECTIONS, ScenarioFile, canonical_toml, read_toml, scenario_from_dict
 from .rows import ROW_COLUMNS, sweep_row
@@ -223,9 +223,9 @@ def run_sweep(plan: SweepPlan, out: Path | str, *, store: Path | str | None = No
              "store": store_root}
     write_json_atomic(facts, out / "sweep.json")
     if failures:
-        raise RuntimeError(f"{len(failures)} of {len(plan.cases)} runs failed (the others' rows "
-                           f"in {out / 'runs.csv'}):\n"
-                           + "\n".join(f"  {f['label']}: {f['error']}" for f in failures))
+        raise RunsFailed(f"{len(failures)} of {len(plan.cases)} runs failed (the others' rows "
+                         f"in {out / 'runs.csv'}):\n"
+                         + "\n".join(f"  {f['label']}: {f['error']}" for f in failures), failures)
     return facts
 
 

@@ -126,7 +126,7 @@ REGISTRY: dict[str, Cause] = {}
 def register(cls):
     """Class decorator: add one instance of ``cls`` to the registry under ``cls.name``."""
     if cls.name in REGISTRY:
-        raise ValueError(f"cause {cls.name!r} registered twice")
+        raise FlumeInputError("cause", cls.name, "a name not registered yet")
     REGISTRY[cls.name] = cls()
     return cls
 
