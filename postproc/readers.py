@@ -36,7 +36,10 @@ def read_ave_time(path: Path | str) -> pd.DataFrame:
                 break
     if header is None:
         raise ReadError(f"{path}: no '# TimeStep ...' header line; not a fix ave/time file")
-    data = np.loadtxt(path, comments="#", ndmin=2)
+    try:
+        data = np.loadtxt(path, comments="#", ndmin=2)
+    except ValueError as err:                  # a row that is not numbers, or is cut short
+        raise ReadError(f"{path}: malformed fix ave/time rows ({err})") from None
     if data.size and data.shape[1] != len(header):
         raise ReadError(f"{path}: {data.shape[1]} columns but the header names {len(header)}")
     return pd.DataFrame(data.reshape(-1, len(header)), columns=[_clean(h) for h in header])
@@ -59,8 +62,9 @@ def _frames(path: Path, count_item: str, rows_item: str):
             j += 1
         columns = lines[j][len(f"ITEM: {rows_item}"):].split()
         rows = lines[j + 1:j + 1 + n]
-        if len(rows) < n:
-            raise ReadError(f"{path}: frame at step {step} is truncated")
+        if len(rows) < n or not all(r.strip() for r in rows):   # a cut-off last frame
+            raise ReadError(f"{path}: frame at step {step} is truncated "
+                            f"({sum(1 for r in rows if r.strip())} of {n} rows)")
         yield step, columns, "\n".join(rows) + "\n", n
         i = j + 1 + n
 
@@ -91,7 +95,13 @@ def _read_dump(path: Path | str, count_item: str, rows_item: str, what: str,
     if not blocks:
         return pd.DataFrame({"step": np.array([], dtype=np.int64),
                              **{c: np.array([]) for c in names}})
-    data = np.loadtxt(io.StringIO("".join(blocks)), ndmin=2)
+    try:
+        data = np.loadtxt(io.StringIO("".join(blocks)), ndmin=2)
+    except ValueError as err:                  # a row that is not numbers, or is cut short
+        raise ReadError(f"{path}: malformed {what} rows ({err})") from None
+    if data.shape[1] != len(names):
+        raise ReadError(f"{path}: {data.shape[1]} values a row but the header names "
+                        f"{len(names)} columns")
     df = pd.DataFrame(data, columns=names)
     df.insert(0, "step", np.concatenate(steps))
     return df

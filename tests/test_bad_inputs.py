@@ -431,8 +431,6 @@ def test_a_corrupt_packing_cache_entry_is_packed_again_with_a_warning(sandbox, c
 # --- the top-level handler: a solver failure, a bug ------------------------------------
 
 @pytest.mark.liggghts
-@pytest.mark.skipif(__import__("shutil").which("liggghts") is None,
-                    reason="LIGGGHTS not installed (make system-deps)")
 def test_a_liggghts_failure_is_its_error_line_and_run_directory(tmp_path, capsys):
     from liggghts_flume.cli import handled
     from liggghts_flume.runner import execute

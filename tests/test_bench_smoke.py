@@ -12,7 +12,6 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 @pytest.mark.liggghts
-@pytest.mark.skipif(shutil.which("liggghts") is None, reason="LIGGGHTS not installed")
 def test_benchmark_harness_runs_on_a_tiny_case(tmp_path):
     out = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "run.py"), "--quick",
                           "--only", "deck", "bed", "--out", str(tmp_path)],

@@ -34,7 +34,6 @@ def store(tmp_path_factory):
 
 
 @pytest.mark.liggghts
-@pytest.mark.skipif(shutil.which("liggghts") is None, reason="LIGGGHTS not installed")
 def test_eq19_against_a_sphere_drop_without_no_tension(store):
     """limitForce off (M_d 0): the 12 C1 sphere sizes rebound at Eq. 19 of the damping ratio.
 
@@ -53,7 +52,6 @@ def test_eq19_against_a_sphere_drop_without_no_tension(store):
 
 
 @pytest.mark.liggghts
-@pytest.mark.skipif(shutil.which("liggghts") is None, reason="LIGGGHTS not installed")
 def test_no_tension_raises_the_sphere_rebound_above_its_input(store):
     beta = damping_ratio_from_cor(0.30)
     test = DropTest(shape="spheres", damping_ratio=beta, no_tension=True, n_orientations=1,
@@ -63,7 +61,6 @@ def test_no_tension_raises_the_sphere_rebound_above_its_input(store):
 
 
 @pytest.mark.liggghts
-@pytest.mark.skipif(shutil.which("liggghts") is None, reason="LIGGGHTS not installed")
 def test_a_small_heap_is_steeper_at_higher_friction(store):
     """40 spheres with rolling friction (without it spheres spread in one layer), a 0.3 m high
     hopper and a coarse time step: a few seconds a heap."""

@@ -143,6 +143,7 @@ def test_headline_table_bolds_the_shape_nearer_the_measurement():
     assert all(line.split("|")[6].strip().startswith("**") for line in lines[2:])
 
 
+@pytest.mark.liggghts
 def test_a_run_that_loses_a_stone_is_retried_at_a_finer_step(tmp_path, monkeypatch):
     """The retry's control flow: LIGGGHTS' lost-stone failure is stood in for at the default
     step (a real one takes a 53-clump run); the retry at the finer step is a real run."""
@@ -328,7 +329,9 @@ def test_dask_executor_gives_the_local_results(killed_and_resumed, dask_cluster,
     assert fresh.n_computed == 1
     a = FlumeRunResult(run_path(scenario, RunStore(store)))
     b = FlumeRunResult(run_path(scenario, RunStore(tmp_path / "runs")))
-    assert a.manifest["created_utc"] != b.manifest["created_utc"] or a.path != b.path
+    # the same key (one directory name) in two stores, computed a second time on Dask
+    assert a.path.name == b.path.name and a.path.parent != b.path.parent
+    assert b.manifest["created_utc"] >= a.manifest["created_utc"]
     np.testing.assert_array_equal(a.forces_all.to_numpy(), b.forces_all.to_numpy())
     np.testing.assert_array_equal(a.normal_force("wall_pad"), b.normal_force("wall_pad"))
     mine = _comparable(fresh.runs, drop=["run_dir", "created_utc", "wallclock_s"])

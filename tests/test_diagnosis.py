@@ -242,7 +242,6 @@ for _t in (test_a_hidden_effect_is_found,):
 
 @pytest.mark.liggghts
 @pytest.mark.diagnosis
-@pytest.mark.skipif(shutil.which("liggghts") is None, reason="LIGGGHTS not installed")
 def test_nothing_planted_gives_no_significant_discrepancy(diag_store, tmp_path):
     csv, out = tmp_path / "measured.csv", tmp_path / "report"
     synthesize({}, "small", seed=11, out=csv, store_root=diag_store)

@@ -384,8 +384,9 @@ def test_liggghts_reads_every_part_and_opens_the_door_downstream(tmp_path):
     import shutil
     import subprocess
 
-    exe = shutil.which("liggghts")
-    assert exe is not None, "LIGGGHTS not installed (make system-deps)"
+    from liggghts_flume.runner import Profile
+
+    exe = Profile().resolve()              # skipped where absent: tests/conftest.py
     f = Flume(wall_offset_m=0.25)
     names = list(f.write_stl(tmp_path))
     origin, axis = f.door_hinge()

@@ -2,15 +2,11 @@
 100 % when a run ends early, no 'nan s/run'."""
 
 import io
-import shutil
 
 import pytest
 
 from liggghts_flume.progress import LineProgress, progress_bar
 from liggghts_flume.runner import execute
-
-needs_liggghts = pytest.mark.skipif(shutil.which("liggghts") is None,
-                                    reason="LIGGGHTS not installed (make system-deps)")
 
 
 class _Terminal(io.StringIO):
@@ -34,7 +30,6 @@ def test_a_terminal_gets_a_bar_and_a_log_gets_lines():
 
 
 @pytest.mark.liggghts
-@needs_liggghts
 def test_a_run_that_ends_early_reads_100_percent_in_a_few_lines(tmp_path, capsys):
     # 1000 steps printed every 10 (100 thermo lines) reaching 1 s of a 2 s budget: as a run
     # at rest before its max time.  The old bar wrote an update per line and stopped at 50 %.

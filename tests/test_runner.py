@@ -1,4 +1,3 @@
-import shutil
 
 import pytest
 
@@ -6,8 +5,8 @@ from liggghts_flume.errors import SolverFailed, SolverNotFound
 from liggghts_flume.runner import Profile, execute, liggghts_version
 from liggghts_flume.runstore import RunStore, params_hash
 
-needs_liggghts = pytest.mark.skipif(shutil.which("liggghts") is None,
-                                    reason="LIGGGHTS not installed (make system-deps)")
+# the solver tier: skipped with the reason where LIGGGHTS is not found (tests/conftest.py)
+needs_liggghts = pytest.mark.liggghts
 
 
 def test_missing_binary_says_how_to_install(tmp_path):

@@ -174,8 +174,6 @@ def test_store_check_and_clean(store, capsys):
 
 
 @pytest.mark.liggghts
-@pytest.mark.skipif(__import__("shutil").which("liggghts") is None,
-                    reason="LIGGGHTS not installed (make system-deps)")
 def test_a_damaged_real_run_is_run_again_to_the_same_bytes(tmp_path, caplog, monkeypatch):
     """The issue's reproduction with LIGGGHTS: forces.txt cut at a line boundary is not read
     (it reported 0.0 N with exit 0); the run is made again, byte-identical (same seed)."""
