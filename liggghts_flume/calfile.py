@@ -13,9 +13,9 @@ import re
 import tomllib
 from pathlib import Path
 
+from .constants import SHAPES
 from .errors import FlumeInputError, ReadError
 
-SHAPES = ("clumps", "spheres")
 PARTS = ("drop", "heap")
 FREE_SECTIONS = ("targets", "meta")      # figures of record, not read by any run
 # [model]: what the file calibrates (law, rolling model, clump resolution); its keys and

@@ -22,14 +22,15 @@ from pathlib import Path
 
 import tomli_w
 
+from .atomic import write_text
 from .calfile import load as _load_checked
+from .constants import SHAPES
 from .contact import NORMAL_LAWS, ROLLING_MODELS, ContactModel, damping_ratio_from_cor
 from .errors import FlumeInputError, ReadError, check_choice, check_int
 from .paths import data_path
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 CALIBRATED_PATH = data_path("calibrated.toml")
-SHAPES = ("clumps", "spheres")
 # The ``source`` of a calibrated ContactModel starts with this: it is part of every run key,
 # so it names the file as the repository does (inputs/...), wherever the package is installed
 SOURCE_PREFIX = "inputs/calibrated.toml"
@@ -146,11 +147,7 @@ def write_calibrated(data: dict, path: Path | str | None = None) -> Path:
         "# given contact=... uses its own.  restitution = the coefficientRestitution given to\n"
         "# LIGGGHTS (hooke); damping_ratio = its Eq. 19 equivalent; simulated_* = what a run at\n"
         "# the calibrated input gave (mean, SD over the ensemble, n).\n\n")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".toml.tmp")
-    tmp.write_text(header + tomli_w.dumps(_plain(data)), encoding="utf-8")
-    os.replace(tmp, path)
-    return path
+    return write_text(path, header + tomli_w.dumps(_plain(data)))
 
 
 def _plain(obj):

@@ -59,9 +59,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from .constants import GRAVITY_M_S2  # noqa: F401  (re-exported: its home is constants)
 from .errors import FlumeInputError, check_choice, check_positive, check_range
 
-GRAVITY_M_S2 = 9.81
 STIFFNESS_MAPPINGS = ("pfc_deformability", "hertz_equivalent")
 NORMAL_LAWS = ("hooke", "hertz")
 ROLLING_MODELS = ("epsd2", "epsd3", "cdt")

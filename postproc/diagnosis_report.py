@@ -14,13 +14,12 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from liggghts_flume.atomic import json_default, write_text
+
 from .plotting import pyplot
 
 
-def _atomic(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    tmp.write_text(text)
-    os.replace(tmp, path)
+_atomic = write_text         # liggghts_flume.atomic: the one home of atomic writes
 
 
 def plot_residuals(cells: pd.DataFrame, out: Path) -> Path:
@@ -184,9 +183,4 @@ def write_report(report: dict, cells: pd.DataFrame, preds: dict, ranking: list[d
     return out_dir / "report.md"
 
 
-def _json_default(o):
-    if isinstance(o, (np.floating, np.integer)):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    raise TypeError(type(o).__name__)
+_json_default = json_default

@@ -21,9 +21,11 @@ import math
 
 import numpy as np
 
+from liggghts_flume.constants import GRAVITY_M_S2
+
 from .summary import impulse_Ns
 
-G = 9.81
+G = GRAVITY_M_S2
 
 
 def locked_load(result, tail_s: float = 0.2) -> dict:

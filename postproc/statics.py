@@ -21,12 +21,13 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
+from liggghts_flume.constants import GRAVITY_M_S2
 from liggghts_flume.errors import check_positive
 
 from .readers import read_dump_custom, read_dump_local
 from .run import FlumeRunResult
 
-G = 9.81
+G = GRAVITY_M_S2
 
 
 def _last_frame(df):

@@ -15,6 +15,7 @@ from postproc.calibration_figures import plot_drop_sweep
 from .. import __version__
 from ..calibrated import (CALIBRATED_PATH, calibrated_contact, calibration_model, read_calibrated, rel,
                           write_calibrated)
+from ..constants import MAX_DAMPING_RATIO
 from ..contact import damping_ratio_from_cor
 from ..errors import FlumeInputError
 from ..experiments.drop import DROP_HEIGHT_M, TABLE_4
@@ -65,7 +66,7 @@ def calibrate_drop(plan: DropPlan | None = None, *, store_root: Path | str = "ru
 
     # the no-tension input reproducing the target: interpolate, run, refine (secant steps)
     points = {s: curve(s, True) for s in plan.shapes}
-    beta = {s: secant(points[s], plan.target_cor, increasing=False, lo=0.0, hi=0.685)
+    beta = {s: secant(points[s], plan.target_cor, increasing=False, lo=0.0, hi=MAX_DAMPING_RATIO)
             for s in plan.shapes}
     verify_rows, done = [], {}
     for it in range(plan.max_refinements + 1):
@@ -83,7 +84,7 @@ def calibrate_drop(plan: DropPlan | None = None, *, store_root: Path | str = "ru
                 done[s] = row
             else:
                 beta[s] = secant(points[s], plan.target_cor, increasing=False, lo=0.0,
-                                  hi=0.685)
+                                  hi=MAX_DAMPING_RATIO)
     verify = pd.DataFrame(verify_rows)
     table = pd.concat([sweep, verify], ignore_index=True)
     table.drop(columns=["cached"]).to_csv(out_dir / "drop_sweep.csv", index=False)

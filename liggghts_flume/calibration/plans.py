@@ -6,6 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..calibrated import SHAPES
+from ..constants import MAX_DAMPING_RATIO
 from ..contact import ContactModel
 from ..errors import FlumeInputError, check_choice, check_int, check_range
 from ..experiments.drop import DropTest
@@ -29,7 +30,7 @@ class DropPlan:
     simulated COR is within ``tolerance`` of 0.30.
     """
 
-    damping_ratios: tuple[float, ...] = (0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.685)
+    damping_ratios: tuple[float, ...] = (0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, MAX_DAMPING_RATIO)
     shapes: tuple[str, ...] = SHAPES
     modes: tuple[bool, ...] = (True, False)    # no_tension: limitForce on (M_d 3) / off (M_d 0)
     n_orientations: int = 10
@@ -50,7 +51,7 @@ class DropPlan:
     @classmethod
     def quick(cls) -> "DropPlan":
         """A smoke test of the whole chain (about a minute): coarse, 2 orientations."""
-        return cls(damping_ratios=(0.0, 0.3, 0.5, 0.685), n_orientations=2,
+        return cls(damping_ratios=(0.0, 0.3, 0.5, MAX_DAMPING_RATIO), n_orientations=2,
                    tolerance=0.03, max_refinements=1)
 
     def tests(self, base_contacts: dict | None = None):

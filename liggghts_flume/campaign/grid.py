@@ -14,13 +14,14 @@ from __future__ import annotations
 import dataclasses
 from typing import Iterable, Sequence
 
+from ..constants import SHAPES as _SHAPES
 from ..errors import FlumeInputError, check_int
 from ..scenario import Scenario
 
 CLUSTERS = ("C1", "C2")
 ANGLES_DEG = (30.0, 45.0, 60.0)
 OFFSETS_M = (0.0, 0.25, 0.40, 0.60)
-SHAPES = ("spheres", "clumps")
+SHAPES = tuple(reversed(_SHAPES))     # the campaign tables' row order: spheres, clumps
 KEYS = ("cluster", "angle_deg", "offset_m", "shape", "seed")
 
 

@@ -22,6 +22,7 @@ from postproc.run import FlumeRunResult
 from postproc.summary import flume_summary
 from postproc.travel_modes import MODES, run_travel_modes
 
+from ..atomic import plain, write_csv, write_json
 from .grid import KEYS
 
 ARRIVAL_THRESHOLD_N = 1.0    # first arrival: raw wall-pad force (20 kHz box-car) above this
@@ -54,30 +55,9 @@ PAPER_CELLS_NOTE = ("C1 wall cells with PFC3D clump values in the paper's text; 
 
 # --- atomic files ------------------------------------------------------------------------
 
-def _atomic_write_text(path: Path, text: str) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    with open(tmp, "w", encoding="utf-8") as f:
-        f.write(text)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
-    return path
-
-
-def write_csv_atomic(df: pd.DataFrame, path: Path) -> Path:
-    return _atomic_write_text(path, df.to_csv(index=False, float_format="%.6g"))
-
-
-def write_json_atomic(obj, path: Path) -> Path:
-    return _atomic_write_text(path, json.dumps(obj, indent=2, default=_plain) + "\n")
-
-
-def _plain(obj):
-    if isinstance(obj, (np.floating, np.integer)):
-        return obj.item()
-    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
+# liggghts_flume.atomic is their home; the names campaign and sweep code use:
+write_csv_atomic = write_csv
+write_json_atomic = write_json
 
 
 # --- one run ----------------------------------------------------------------------------
@@ -183,16 +163,8 @@ def _within(z) -> float:
 
 
 def _clean(obj):
-    """NaN -> None, numpy -> Python, rounded: a JSON without NaN tokens."""
-    if isinstance(obj, dict):
-        return {k: _clean(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_clean(v) for v in obj]
-    if isinstance(obj, (float, np.floating)):
-        return None if not math.isfinite(obj) else round(float(obj), 4)
-    if isinstance(obj, np.integer):
-        return int(obj)
-    return obj
+    """NaN -> None, numpy -> Python, rounded to 4 decimals: a JSON without NaN tokens."""
+    return plain(obj, decimals=4)
 
 
 def campaign_metrics(summary: pd.DataFrame, runs: pd.DataFrame | None = None) -> dict:

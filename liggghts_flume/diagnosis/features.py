@@ -28,6 +28,7 @@ import numpy as np
 import pandas as pd
 from tqdm import tqdm
 
+from ..atomic import writing
 from ..errors import ReadError
 
 # The baseline pad: integrating frames of 10 ms at 100 Hz, no lag, the rated capacities.
@@ -185,9 +186,8 @@ def write_features(df: pd.DataFrame, path: Path | str) -> Path:
     out = df.copy()
     out["peak_N"] = out["peak_N"].map(lambda v: float(f"{v:.4g}"))
     # NaN-free identity columns would otherwise read back as floats or strings by luck
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    out.to_csv(tmp, index=False, compression={"method": "gzip", "mtime": 0})
-    os.replace(tmp, path)
+    with writing(path) as tmp:
+        out.to_csv(tmp, index=False, compression={"method": "gzip", "mtime": 0})
     return path
 
 

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ..atomic import plain
 from ..errors import FlumeInputError
 from ..scoring import FORCE_FLOOR_N, log_force
 from . import features as F
@@ -194,17 +195,8 @@ def heldout_by_shape(report: dict) -> dict:
 
 
 def _clean(obj):
-    if isinstance(obj, dict):
-        return {str(k): _clean(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_clean(v) for v in obj]
-    if isinstance(obj, (float, np.floating)):
-        return None if not math.isfinite(float(obj)) else float(f"{float(obj):.6g}")
-    if isinstance(obj, np.integer):
-        return int(obj)
-    if isinstance(obj, np.ndarray):
-        return _clean(obj.tolist())
-    return obj
+    """NaN -> None, numpy -> Python, 6 significant digits: a JSON without NaN tokens."""
+    return plain(obj, significant=6)
 
 
 def write(report: dict, cells: pd.DataFrame, out: Path, *, figures: bool = True) -> None:

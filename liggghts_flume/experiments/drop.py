@@ -51,7 +51,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..contact import GRAVITY_M_S2, ContactModel, cor_from_damping_ratio, damping_ratio_from_cor
+from ..constants import GRAVITY_M_S2, SHAPES
+from ..contact import ContactModel, cor_from_damping_ratio, damping_ratio_from_cor
 from ..deck import contact_context, fmt, prime_seed, render, templates_digest
 from ..errors import FlumeInputError, SolverFailed, StonesLost, check_choice, check_int, check_positive, check_range
 from ..geometry.mesh2d import grid
@@ -60,7 +61,6 @@ from ..rocks import build_cluster
 from ..runner import Profile, execute, liggghts_version
 from ..runstore import RunRecord, RunStore
 
-SHAPES = ("clumps", "spheres")
 # LIGGGHTS 3.8 refuses coefficientRestitution <= 0.05 (global_properties.cpp: "0.05 <
 # coefficientRestitution <= 1 required"): the largest damping ratio it can be given
 MAX_DAMPING_RATIO = damping_ratio_from_cor(0.05)      # 0.690

@@ -45,6 +45,7 @@ from pathlib import Path
 import numpy as np
 
 from ..calibrated import calibrated_contact
+from ..constants import SHAPES
 from ..contact import ContactModel
 from ..deck import contact_context, fmt, render, templates_digest
 from ..errors import (FlumeInputError, NotMeasurable, SolverFailed, StonesLost, check_choice, check_int,
@@ -54,7 +55,6 @@ from ..runstore import RunRecord, RunStore
 from .drop import (X, Y, Z, bounding_radius, flume_timestep, rect, write_mesh,
                    write_templates)
 
-SHAPES = ("clumps", "spheres")
 TABLE_5 = {"repose_deg": 26.2, "repose_sd_deg": 0.46, "n_tests": 30,
            "source": "Meguid et al. (2017), Table 5 (30 heap tests)"}
 FILES = {"final_particles": "final_particles.txt", "particles": "particles.txt",

@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ..atomic import write_bytes
 from ..errors import FlumeInputError, check_choice, check_int, check_range
 from .gradation import fit_gradation, generate_stone_sizes, rng_for
 from . import packing as packing_module
@@ -172,11 +173,7 @@ def _packing(shape: RockShape, n_spheres, min_radius_ratio, overlap, resolution,
     packing = pack_spheres(shape.mesh, n_spheres, min_radius_ratio, overlap, resolution, match_volume)
     _PACK_CACHE[key] = packing
     if path is not None:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(f".tmp{os.getpid()}")
-        with open(tmp, "wb") as f:
-            pickle.dump(packing, f)
-        os.replace(tmp, path)   # atomic: a reader never sees half a file
+        write_bytes(path, pickle.dumps(packing))   # atomic: never half a file
     return packing
 
 

@@ -1,0 +1,13 @@
+"""Choices with one home, used across the layers (no project imports).
+
+* ``GRAVITY_M_S2``: standard gravity rounded as the paper's PFC3D runs and LIGGGHTS decks
+  use it (9.81 m/s^2).
+* ``SHAPES``: the two stone representations, clumps (multisphere) and spheres.
+* ``MAX_DAMPING_RATIO``: the largest normal damping ratio a calibration sweeps, 0.685 --
+  LIGGGHTS' ``hooke`` needs an input restitution above 0.05, i.e. a damping ratio below 0.690
+  (Eq. 19).
+"""
+
+GRAVITY_M_S2 = 9.81
+SHAPES = ("clumps", "spheres")
+MAX_DAMPING_RATIO = 0.685
