@@ -11,41 +11,17 @@ from liggghts_flume.errors import ReadError
 from postproc.readers import (dump_steps, read_ave_time, read_dump_custom, read_dump_local,
                               read_thermo, read_vtk)
 
-CUSTOM = """ITEM: TIMESTEP
-100
-ITEM: NUMBER OF ATOMS
-2
-ITEM: BOX BOUNDS ff ff ff
-0 1
-0 1
-0 1
-ITEM: ATOMS id x y z c_ke[1]
-1 0.1 0.2 0.3 4.0
-2 0.5 0.6 0.7 5.0
-ITEM: TIMESTEP
-200
-ITEM: NUMBER OF ATOMS
-1
-ITEM: BOX BOUNDS ff ff ff
-0 1
-0 1
-0 1
-ITEM: ATOMS id x y z c_ke[1]
-1 0.15 0.25 0.35 6.0
-"""
+def frame(step: int, rows: list[str], columns="id x y z c_ke[1]", count="NUMBER OF ATOMS",
+          item="ATOMS") -> str:
+    """One frame of a LAMMPS-style dump, written by hand."""
+    return (f"ITEM: TIMESTEP\n{step}\nITEM: {count}\n{len(rows)}\nITEM: BOX BOUNDS ff ff ff\n"
+            "0 1\n0 1\n0 1\n" + f"ITEM: {item} {columns}\n" + "".join(r + "\n" for r in rows))
 
-LOCAL = """ITEM: TIMESTEP
-5
-ITEM: NUMBER OF ENTRIES
-2
-ITEM: BOX BOUNDS ff ff ff
-0 1
-0 1
-0 1
-ITEM: ENTRIES f_pad[1] f_pad[2]
-1.5 2.5
-3.5 4.5
-"""
+
+CUSTOM = (frame(100, ["1 0.1 0.2 0.3 4.0", "2 0.5 0.6 0.7 5.0"])
+          + frame(200, ["1 0.15 0.25 0.35 6.0"]))
+LOCAL = frame(5, ["1.5 2.5", "3.5 4.5"], "f_pad[1] f_pad[2]", "NUMBER OF ENTRIES", "ENTRIES")
+
 
 
 def write(tmp_path, text, name="dump.txt"):

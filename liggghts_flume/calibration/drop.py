@@ -36,6 +36,17 @@ def check_plan_model(plan, path) -> None:
                               f"{path or CALIBRATED_PATH} ([model])")
 
 
+def begin(plan, path, out_dir) -> tuple:
+    """The start of a calibration: the plan (a plan class: its default at the file's clump
+    resolution), checked against the file's model; the output folder made; the start time."""
+    if isinstance(plan, type):
+        plan = plan(spheres_per_clump=calibration_model(path)["spheres_per_clump"])
+    check_plan_model(plan, path)
+    out_dir = Path(out_dir) if out_dir is not None else RESULTS_DIR
+    out_dir.mkdir(parents=True, exist_ok=True)
+    return plan, out_dir, time.monotonic()
+
+
 def calibrate_drop(plan: DropPlan | None = None, *, store_root: Path | str = "runs",
                    workers: int | None = None, out_dir: Path | str | None = None,
                    path: Path | str | None = None) -> dict:
@@ -44,12 +55,8 @@ def calibrate_drop(plan: DropPlan | None = None, *, store_root: Path | str = "ru
 
     Returns a summary: per shape the calibrated input, the achieved COR and the comparisons.
     """
-    plan = plan or DropPlan(spheres_per_clump=calibration_model(path)["spheres_per_clump"])
-    check_plan_model(plan, path)
-    out_dir = Path(out_dir) if out_dir is not None else RESULTS_DIR
-    out_dir.mkdir(parents=True, exist_ok=True)
+    plan, out_dir, t0 = begin(plan or DropPlan, path, out_dir)
     store_root = str(store_root)
-    t0 = time.monotonic()
     # the stones drop with the heap test's friction and rolling friction where they exist (the
     # rolling friction changes a clump's rebound: 0.298 -> 0.322 at 0.64), so that the two
     # calibrations agree once drop -> heap -> drop has run (make calibrate)

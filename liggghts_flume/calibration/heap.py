@@ -14,14 +14,14 @@ import pandas as pd
 
 from postproc.calibration_figures import plot_heap_profile, plot_heap_sweep
 
-from ..calibrated import (calibrated_contact, calibration_model, model_changes,
+from ..calibrated import (calibrated_contact, model_changes,
                           read_calibrated, rel, write_calibrated)
 from ..contact import ContactModel
 from ..errors import NotBracketed
 from ..experiments.drop import DropTest
 from ..experiments.heap import TABLE_5, HeapTest
 from ..runner import liggghts_version
-from .drop import RESULTS_DIR, check_plan_model, meta, targets
+from .drop import begin, meta, targets
 from .fits import crossing, secant
 from .plans import PAPER_FRICTION, TARGET_REPOSE_SD_DEG, HeapPlan
 from .pool import drop_point, heap_point, run_parallel
@@ -36,12 +36,8 @@ def calibrate_heap(plan: HeapPlan | None = None, *, store_root: Path | str = "ru
     ``[shape.heap]`` sections, the CSV table and the Fig. 12 analog; check the drop COR again
     with the final friction.  Returns a summary per shape.
     """
-    plan = plan or HeapPlan(spheres_per_clump=calibration_model(path)["spheres_per_clump"])
-    check_plan_model(plan, path)
-    out_dir = Path(out_dir) if out_dir is not None else RESULTS_DIR
-    out_dir.mkdir(parents=True, exist_ok=True)
+    plan, out_dir, t0 = begin(plan or HeapPlan, path, out_dir)
     store_root = str(store_root)
-    t0 = time.monotonic()
     target = plan.target_deg
     base = {}
     for s in plan.shapes:
