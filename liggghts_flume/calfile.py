@@ -2,7 +2,7 @@
 
 Every problem names the file, the line and the key: an unknown section (``[clump.drop]``
 would otherwise be ignored and leave Table 6's values in use), an unknown key, a value of
-the wrong type (``no_tension = "no"`` is not false) or out of range.  calibration.py writes
+the wrong type (``no_tension = "no"`` is not false) or out of range.  calibrated.py writes
 the file; the keys it writes are listed here, so a new key must be added to ``KEYS``.
 """
 
@@ -23,7 +23,7 @@ FREE_SECTIONS = ("targets", "meta")      # figures of record, not read by any ru
 FREE_SECTIONS += ("model",)
 
 NUM, INT, BOOL, STR, LIST = "a number", "an integer", "true or false", "a string", "a list"
-# (type, range) of every key calibration.py writes; a range only where a run reads the value
+# (type, range) of every key the calibration/ package writes; a range only where a run reads the value
 _COMMON = {"liggghts_version": (STR,), "date": (STR,), "note": (STR,), "run_dir": (STR,),
            "timestep_s": (NUM,), "within_tolerance": (BOOL,)}
 KEYS = {

@@ -143,7 +143,7 @@ def write_calibrated(data: dict, path: Path | str | None = None) -> Path:
         "# Calibrated contact parameters of liggghts-flume, per stone shape.\n"
         "# Written by `flume calibrate drop` (drop tests, Table 4) and `flume calibrate heap`\n"
         "# (heap tests, Table 5) of Meguid et al. (2017); do not edit by hand: re-run them.\n"
-        "# Flume runs use these values by default (ContactModel.calibrated(shape)); a Scenario\n"
+        "# Flume runs use these values by default (scenario.default_contact(shape)); a Scenario\n"
         "# given contact=... uses its own.  restitution = the coefficientRestitution given to\n"
         "# LIGGGHTS (hooke); damping_ratio = its Eq. 19 equivalent; simulated_* = what a run at\n"
         "# the calibrated input gave (mean, SD over the ensemble, n).\n\n")

@@ -74,7 +74,7 @@ class HeapTest:
     seed: int = 1                         # the fill: insertion positions and orientations
     cluster_seed: int = 1                 # the templates: the flume's default (seed 1)
     spheres_per_clump: int = 12
-    base_contact: ContactModel | None = None   # None: ContactModel.calibrated(shape)
+    base_contact: ContactModel | None = None   # None: the shape's drop calibration
     hopper_width_m: float = 0.17          # paper, "Coefficient of Friction"
     hopper_height_m: float = 0.60
     plate_reach_m: float = 0.80           # plate beyond the hopper's inner corner, open sides
