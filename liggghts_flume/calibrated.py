@@ -16,7 +16,6 @@ The file, per shape::
 from __future__ import annotations
 
 import math
-import os
 from functools import lru_cache
 from pathlib import Path
 

@@ -1,7 +1,6 @@
 """The benchmark harness runs on a tiny case (no timing is asserted: benchmarks are not tests)."""
 
 import json
-import shutil
 import subprocess
 import sys
 from pathlib import Path

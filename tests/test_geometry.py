@@ -381,7 +381,6 @@ def test_liggghts_reads_every_part_and_opens_the_door_downstream(tmp_path):
     """All parts import without a warning (angles, duplicates, neighbours, domain), a prism
     insertion fills, and `fix move/mesh rotate` with a positive period about door_hinge()
     turns the door the way :meth:`Flume.door_rotation` does (right-hand rule)."""
-    import shutil
     import subprocess
 
     from liggghts_flume.runner import Profile

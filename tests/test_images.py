@@ -11,7 +11,6 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-import pytest
 from matplotlib.testing.compare import calculate_rms, compare_images
 from PIL import Image
 

@@ -21,7 +21,7 @@ def test_import_linter_contracts_are_kept():
     assert "3 kept, 0 broken" in out.stdout, out.stdout[-2000:]
 
 
-def test_contact_imports_only_the_validators():
+def test_contact_imports_only_the_validators_and_constants():
     tree = ast.parse((REPO / "liggghts_flume" / "contact.py").read_text())
     project = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.level}
-    assert project == {"errors"}
+    assert project == {"constants", "errors"}

@@ -1,58 +1,16 @@
-"""The process pool of the calibration sweeps and its two workers (one drop run, one heap
-run -> a row of the sweep table)."""
+"""The two workers of the calibration sweeps (one drop run, one heap run -> a row of the
+sweep table), run by the project's one pool (``liggghts_flume.pool.run_parallel``)."""
 
 from __future__ import annotations
 
 import math
-import os
-from concurrent.futures import as_completed
 from datetime import datetime, timezone
 
-from ..errors import NotMeasurable, SolverFailed, check_int
+from ..errors import NotMeasurable, SolverFailed
 from ..experiments.drop import run_drop
 from ..experiments.heap import measure_heap, run_heap
-from ..interrupts import call_in_worker, spawn_pool, stop_pool
-from ..progress import progress_bar
+from ..pool import default_workers, run_parallel  # noqa: F401  (re-exported)
 from ..runstore import RunStore
-
-
-def default_workers() -> int:
-    return max(1, os.cpu_count() or 1)
-
-
-def run_parallel(fn, items: list, *, workers: int | None = None, desc: str = "runs") -> list:
-    """``[fn(item) for item in items]`` in a process pool (spawned workers), with a progress
-    bar; results in the order of ``items``.  A failing item raises here (the others finish)."""
-    workers = check_int("workers", workers if workers is not None else default_workers(), 1, 256)
-    results = [None] * len(items)
-    bar = progress_bar(len(items), desc, "runs", "{l_bar}{bar}{r_bar}", fmt_n=lambda v: f"{v:.0f}")
-    try:
-        if workers == 1 or len(items) <= 1:
-            for i, item in enumerate(items):
-                results[i] = fn(item)
-                bar.update()
-            return results
-        # interrupts.spawn_pool/stop_pool: on SIGINT/SIGTERM the workers stop their LIGGGHTS
-        pool = spawn_pool(min(workers, len(items)))
-        try:
-            futures = {pool.submit(call_in_worker, fn, item): i for i, item in enumerate(items)}
-            errors = []
-            for fut in as_completed(futures):
-                err = fut.exception()               # re-raised below, after the others
-                if err is None:
-                    results[futures[fut]] = fut.result()
-                else:
-                    errors.append(err)
-                bar.update()
-        except BaseException:
-            stop_pool(pool)
-            raise
-        pool.shutdown(wait=True)
-        if errors:
-            raise errors[0]
-        return results
-    finally:
-        bar.close()
 
 
 def _utc_now() -> str:

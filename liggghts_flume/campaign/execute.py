@@ -30,8 +30,10 @@ from typing import Callable, Iterator, Sequence
 import pandas as pd
 
 from ..experiments.flume import run_key
+from ..experiments.retry import (RETRY_TIMESTEP_SAFETY, finished_run, retry_scenario,  # noqa: F401
+                                 run_or_retry, run_path)
 from ..errors import CampaignFailed, FlumeInputError, Interrupted, StonesLost, check_int  # noqa: F401
-from ..interrupts import call_in_worker, spawn_pool, stop_pool
+from ..pool import LocalPool, Outcome  # noqa: F401  (the one local pool: pool.py)
 from ..runstore import RunStore
 from ..scenario import Scenario
 from .grid import scenario_keys
@@ -55,55 +57,6 @@ def flume_run_key(scenario: Scenario) -> dict:
     return run_key(scenario)
 
 
-def run_path(scenario: Scenario, store: RunStore) -> Path:
-    return store.path_for("flume", flume_run_key(scenario))
-
-
-# A run in which LIGGGHTS loses a stone is run once more with this many steps per shortest
-# contact (the default is 10).  Measured: the two campaign runs of 2026-12-12 that lost a clump
-# through the bed-wall corner at the toe (C1 45 deg and C2 60 deg, seed 2) kept every stone at
-# 30.  The retry is a run of its own (its own key), so resuming finds it.
-RETRY_TIMESTEP_SAFETY = 30.0
-
-
-def retry_scenario(scenario: Scenario) -> Scenario | None:
-    """The finer-step Scenario a lost-stone run is retried with, or None if it already is."""
-    if scenario.contact_model.timestep_safety >= RETRY_TIMESTEP_SAFETY:
-        return None
-    return scenario.replace(contact=replace(scenario.contact_model,
-                                            timestep_safety=RETRY_TIMESTEP_SAFETY))
-
-
-def finished_run(scenario: Scenario, store: RunStore) -> Path | None:
-    """The directory of ``scenario``'s finished run -- or of its finer-step retry, which exists
-    only because the original lost a stone -- or None."""
-    for s in (scenario, retry_scenario(scenario)):
-        if s is not None and store.find("flume", flume_run_key(s)) is not None:
-            return run_path(s, store)
-    return None
-
-
-def run_or_retry(scenario: Scenario, store: RunStore, profile=None) -> Path:
-    """The finished run of ``scenario`` (found, or run now): the directory.
-
-    A run that loses a stone (:class:`StonesLost`) is retried once at
-    ``RETRY_TIMESTEP_SAFETY`` steps per contact; its manifest says which step it ran at.
-    The campaign and the diagnosis both get their runs here."""
-    from ..experiments.flume import run_flume
-
-    done = finished_run(scenario, store)     # a retried run is not tried at the default again
-    if done is not None:
-        return done
-    try:
-        record = run_flume(scenario, store=store, profile=profile, progress=False)
-    except StonesLost:
-        finer = retry_scenario(scenario)
-        if finer is None:
-            raise
-        record = run_flume(finer, store=store, profile=profile, progress=False)
-    return record.path
-
-
 def run_task(scenario: Scenario, store_root: str | RunStore, profile=None, pad=None) -> dict:
     """Run (or reuse, or retry finer: :func:`run_or_retry`) one flume run; return its
     runs.csv row.  The one task of every executor.  ``store_root``: a path, or a RunStore
@@ -112,40 +65,6 @@ def run_task(scenario: Scenario, store_root: str | RunStore, profile=None, pad=N
 
     store = store_root if isinstance(store_root, RunStore) else RunStore(store_root)
     return run_row(run_or_retry(scenario, store, profile), pad)
-
-
-Outcome = tuple[int, dict | None, BaseException | None]
-
-
-class LocalPool:
-    """A process pool on this machine (spawned workers, one LIGGGHTS each).
-
-    Workers are started with ``spawn`` (no fork of a process holding threads), so a script
-    that calls :func:`run_campaign` with it needs the usual ``if __name__ == "__main__":``
-    guard; ``flume campaign`` has it.
-    """
-
-    def __init__(self, workers: int | None = None):
-        self.workers = check_int("workers", workers if workers is not None
-                                 else (os.cpu_count() or 1), 1, 1024)
-
-    def __repr__(self):
-        return f"LocalPool(workers={self.workers})"
-
-    def map_unordered(self, fn: Callable, calls: Sequence[tuple]) -> Iterator[Outcome]:
-        if not calls:
-            return
-        # interrupts.spawn_pool: workers stop their LIGGGHTS on SIGTERM and die with us
-        pool = spawn_pool(min(self.workers, len(calls)))
-        try:
-            futures = {pool.submit(call_in_worker, fn, *args): i for i, args in enumerate(calls)}
-            for f in as_completed(futures):
-                err = f.exception()
-                yield futures[f], (None if err else f.result()), err
-        except BaseException:          # an interrupt, or the caller stopped iterating
-            stop_pool(pool)
-            raise
-        pool.shutdown(wait=True)
 
 
 class DaskExecutor:

@@ -9,9 +9,7 @@ wall) beside them; ``campaign_metrics(summary)`` scores them.  Files are written
 
 from __future__ import annotations
 
-import json
 import math
-import os
 from pathlib import Path
 
 import numpy as np
@@ -22,7 +20,7 @@ from postproc.run import FlumeRunResult
 from postproc.summary import flume_summary
 from postproc.travel_modes import MODES, run_travel_modes
 
-from ..atomic import plain, write_csv, write_json
+from ..atomic import plain, write_csv, write_json, write_text
 from .grid import KEYS
 
 ARRIVAL_THRESHOLD_N = 1.0    # first arrival: raw wall-pad force (20 kHz box-car) above this
@@ -272,4 +270,4 @@ def write_results(runs: pd.DataFrame, out: Path, *, grid_name: str = "",
     return {"runs": write_csv_atomic(runs, out / "runs.csv"),
             "summary": write_csv_atomic(summary, out / "summary.csv"),
             "metrics": write_json_atomic(metrics, out / "metrics.json"),
-            "headline": _atomic_write_text(out / "headline.md", headline_table(summary))}
+            "headline": write_text(out / "headline.md", headline_table(summary))}

@@ -16,7 +16,8 @@ from typing import Sequence
 
 from tqdm import tqdm
 
-from ..campaign.execute import LocalPool, run_or_retry
+from ..campaign.execute import LocalPool
+from ..experiments.retry import run_or_retry
 from ..errors import SolverFailed
 from ..runstore import RunStore
 from ..scenario import Scenario

@@ -9,7 +9,8 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from ..campaign.execute import LocalPool, run_or_retry
+from ..campaign.execute import LocalPool
+from ..experiments.retry import run_or_retry
 from ..campaign.grid import ANGLES_DEG, CLUSTERS, OFFSETS_M, cell_scenario
 from ..errors import DamagedRun, FlumeInputError
 from ..runstore import MANIFEST, RunStore

@@ -4,15 +4,14 @@ A new run directory gets ``scenario.toml`` (:func:`..scenario_file.canonical_tom
 value explicit, no paths, so ``flume run RUN_DIR/scenario.toml`` gives the same run key and
 reuses the run) and its manifest gets ``scenario_file``: the path and the text of the file as
 the user wrote it.  A run that loses a stone is retried once at a finer step, as the
-campaign's runs are (campaign.execute.retry_scenario).
+campaign's runs are (experiments.retry.run_or_retry).
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from ..campaign.execute import finished_run, retry_scenario, run_path
-from ..errors import StonesLost
+from ..experiments.retry import run_or_retry, run_path
 from ..runstore import RunStore
 from ..scenario_file import ScenarioFile, canonical_toml
 
@@ -34,15 +33,8 @@ def run_scenario(sf: ScenarioFile, store: RunStore | Path | str = "runs", *, pro
                  progress: bool = True) -> Path:
     """The finished run directory of ``sf`` (found in ``store``, or run now)."""
     store = store if isinstance(store, RunStore) else RunStore(store)
-    done = finished_run(sf.scenario, store)
-    if done is None:
-        try:
-            done = _run_one(sf, sf.scenario, store, profile, progress)
-        except StonesLost:
-            finer = retry_scenario(sf.scenario)
-            if finer is None:
-                raise
-            done = _run_one(sf, finer, store, profile, progress)
+    done = run_or_retry(sf.scenario, store,
+                        run=lambda s: _run_one(sf, s, store, profile, progress))
     if not (done / SCENARIO_FILE).exists() and done == run_path(sf.scenario, store):
         # a run made before it had a scenario file (CLI flags, the campaign): the canonical
         # file is a function of its parameters, so it is true of the run; the manifest is
