@@ -58,8 +58,9 @@ from ..errors import FlumeInputError, SolverFailed, StonesLost, check_choice, ch
 from ..geometry.mesh2d import grid
 from ..geometry.meshes import join, planar_mesh, write_ascii_stl
 from ..rocks import build_cluster
-from ..runner import Profile, execute, liggghts_version
+from ..runner import Profile, execute
 from ..runstore import RunRecord, RunStore
+from .template import run_experiment
 
 # LIGGGHTS 3.8 refuses coefficientRestitution <= 0.05 (global_properties.cpp: "0.05 <
 # coefficientRestitution <= 1 required"): the largest damping ratio it can be given
@@ -487,22 +488,34 @@ def run_drop(test: DropTest, *, store: RunStore | None = None, profile: Profile 
              progress: bool = False) -> RunRecord:
     """The finished drop run of ``test`` (from the store, or run now); its manifest holds
     ``rebound`` = ``summarize`` of the ensemble and the run holds ``rebounds.csv``."""
-    store = store or RunStore("runs")
-    profile = profile or Profile()
-    version = liggghts_version(profile.binary)
-    key = {"experiment": "drop", "deck_templates": templates_digest("drop"), **test.to_params()}
+    return run_experiment(DROP, test, store=store, profile=profile, progress=progress)
 
-    def produce(tmp: Path) -> dict:
-        facts = write_drop_inputs(test, tmp)
-        screen = execute(tmp, "in.liggghts", profile=profile, timeout_s=test.timeout_s,
-                         description=test.label)
-        check_drop_outputs(tmp, facts, screen)
-        sites = pd.read_csv(tmp / "sites.csv")
-        df = _measure(tmp, sites, {"parameters": test.to_params(), **facts})
-        df.to_csv(tmp / FILES["rebounds"], index=False)
-        return {"liggghts_version": version, **facts, "rebound": summarize(df)}
 
-    return store.run("drop", key, produce)
+class DropTemplate:
+    """The drop test as an experiment template (experiments/template.py)."""
+
+    kind = "drop"
+
+    def key(self, test: DropTest) -> dict:
+        return {"experiment": "drop", "deck_templates": templates_digest("drop"),
+                **test.to_params()}
+
+    def write_inputs(self, test: DropTest, directory: Path) -> dict:
+        return write_drop_inputs(test, directory)
+
+    def execute(self, test: DropTest, directory: Path, profile: Profile, progress: bool) -> str:
+        return execute(directory, "in.liggghts", profile=profile, timeout_s=test.timeout_s,
+                       description=test.label)
+
+    def read_results(self, test: DropTest, directory: Path, facts: dict, screen: str) -> dict:
+        check_drop_outputs(directory, facts, screen)
+        sites = pd.read_csv(directory / "sites.csv")
+        df = _measure(directory, sites, {"parameters": test.to_params(), **facts})
+        df.to_csv(directory / FILES["rebounds"], index=False)
+        return {**facts, "rebound": summarize(df)}
+
+
+DROP = DropTemplate()
 
 
 def read_rebounds(record: RunRecord) -> pd.DataFrame:

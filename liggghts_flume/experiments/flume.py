@@ -17,9 +17,10 @@ import numpy as np
 from ..deck import contact_context, fmt, prime_seed, render, templates_digest
 from ..errors import SolverFailed, StonesLost
 from ..rocks import build_cluster, cluster_spec
-from ..runner import Profile, execute, liggghts_version
+from ..runner import Profile, execute
 from ..runstore import RunRecord, RunStore
 from ..scenario import Scenario
+from .template import run_experiment
 
 DOOR_OPEN_ANGLE_RAD = math.pi / 2    # swung flat against the (outside of the) sidewall
 DOOR_OPEN_TIME_S = 0.1               # a latch-released hinged door: assumption, see README
@@ -70,7 +71,7 @@ def stones_for(scenario: Scenario):
     return cluster, sorted(cluster.templates, key=lambda t: -t.mass_kg)
 
 
-def _settle_gamma(templates, tau_s: float) -> float:
+def settle_gamma(templates, tau_s: float) -> float:
     """Per-sphere drag (kg/s) of ``fix viscous`` giving the mean stone a time constant tau."""
     n = sum(t.count for t in templates)
     mean_mass = sum(t.count * t.mass_kg for t in templates) / n
@@ -141,7 +142,7 @@ def write_flume_inputs(scenario: Scenario, run_dir: Path) -> dict:
                     templates=t_ctx),
         release_region="meshes/release_region.vtk",
         wall_pad="wall_pad",
-        settle=dict(gamma=fmt(_settle_gamma(templates, control.settle_tau_s)),
+        settle=dict(gamma=fmt(settle_gamma(templates, control.settle_tau_s)),
                     tau_s=fmt(control.settle_tau_s),
                     chunk_steps=_steps(control.check_interval_s, dt),
                     max_chunks=int(math.ceil(control.settle_time_s / control.check_interval_s)),
@@ -233,29 +234,39 @@ def run_flume(scenario: Scenario, *, store: RunStore | None = None,
     ``extra_files`` (name -> text) are written into a new run's directory and
     ``extra_manifest`` is added to its manifest (a scenario file's text: see
     scenario_file.py); neither is part of the run key, and a reused run keeps its own."""
-    store = store or RunStore("runs")
-    profile = profile or Profile()
-    version = liggghts_version(profile.binary)
-
-    c = scenario.control
-
-    def produce(tmp: Path) -> dict:
-        facts = write_flume_inputs(scenario, tmp)
-        screen = execute(tmp, "in.liggghts", profile=profile,
-                         timeout_s=scenario.control.timeout_s,
-                         progress_total_s=(c.settle_time_s + c.max_time_s) if progress else None,
-                         time_columns={"v_t_settle": 0.0, "v_t_release": c.settle_time_s},
-                         description=scenario.label + " (settle, then release)")
-        checked = check_flume_outputs(tmp, facts, screen)
-        for name, text in (extra_files or {}).items():
-            (tmp / name).write_text(text)
-        return {"liggghts_version": version, "seed": scenario.seed, **facts, **checked,
-                **(extra_manifest or {})}
-
-    return store.run("flume", run_key(scenario), produce)
+    return run_experiment(FLUME, scenario, store=store, profile=profile, progress=progress,
+                          extra_files=extra_files, extra_manifest=extra_manifest)
 
 
 def run_key(scenario: Scenario) -> dict:
     """What a flume run's directory is named by: the Scenario and the digest of the deck
     templates and input-writing code (deck.templates_digest("flume"))."""
     return {"experiment": "flume", "deck_templates": templates_digest("flume"), **scenario.to_params()}
+
+
+class FlumeTemplate:
+    """The flume run as an experiment template (experiments/template.py)."""
+
+    kind = "flume"
+
+    def key(self, scenario: Scenario) -> dict:
+        return run_key(scenario)
+
+    def write_inputs(self, scenario: Scenario, directory: Path) -> dict:
+        return write_flume_inputs(scenario, directory)
+
+    def execute(self, scenario: Scenario, directory: Path, profile: Profile,
+                progress: bool) -> str:
+        c = scenario.control
+        return execute(directory, "in.liggghts", profile=profile, timeout_s=c.timeout_s,
+                       progress_total_s=(c.settle_time_s + c.max_time_s) if progress else None,
+                       time_columns={"v_t_settle": 0.0, "v_t_release": c.settle_time_s},
+                       description=scenario.label + " (settle, then release)")
+
+    def read_results(self, scenario: Scenario, directory: Path, facts: dict,
+                     screen: str) -> dict:
+        checked = check_flume_outputs(directory, facts, screen)
+        return {"seed": scenario.seed, **facts, **checked}
+
+
+FLUME = FlumeTemplate()

@@ -50,8 +50,11 @@ from ..contact import ContactModel
 from ..deck import contact_context, fmt, render, templates_digest
 from ..errors import (FlumeInputError, NotMeasurable, SolverFailed, StonesLost, check_choice, check_int,
                       check_positive, check_range)
-from ..runner import Profile, execute, liggghts_version
+from ..runner import Profile, execute
 from ..runstore import RunRecord, RunStore
+from ..scenario import Scenario
+from .flume import settle_gamma, stones_for
+from .template import run_experiment
 from .drop import (X, Y, Z, bounding_radius, flume_timestep, rect, write_mesh,
                    write_templates)
 
@@ -158,21 +161,11 @@ class HeapTest:
 
 def _scenario_stones(test: HeapTest):
     """The cluster's templates as a flume run of the same cluster builds them."""
-    from ..scenario import Scenario
-    from .flume import stones_for
 
     scenario = Scenario(cluster=test.cluster, shape=test.shape, seed=test.cluster_seed,
                         spheres_per_clump=test.spheres_per_clump, n_stones=test.n_stones,
                         contact=test.contact)
     return stones_for(scenario)
-
-
-def _settle_gamma(templates, tau_s: float) -> float:
-    """Per-sphere drag (kg/s) giving the mean stone a time constant tau (as the flume's)."""
-    n = sum(t.count for t in templates)
-    mean_mass = sum(t.count * t.mass_kg for t in templates) / n
-    mean_spheres = sum(t.count * t.n_spheres for t in templates) / n
-    return mean_mass / (mean_spheres * tau_s)
 
 
 def _steps(interval_s: float, dt: float) -> int:
@@ -238,7 +231,7 @@ def write_heap_inputs(test: HeapTest, run_dir: Path) -> dict:
                     templates=t_ctx),
         fill_region=[fmt(v) for v in fill],
         thermo_every=_steps(0.01, dt), fill_steps=_steps(test.fill_time_s, dt),
-        settle=dict(gamma=fmt(_settle_gamma(templates, test.settle_tau_s)),
+        settle=dict(gamma=fmt(settle_gamma(templates, test.settle_tau_s)),
                     tau_s=fmt(test.settle_tau_s),
                     chunk_steps=_steps(test.check_interval_s, dt),
                     max_chunks=int(math.ceil(test.settle_time_s / test.check_interval_s)),
@@ -335,28 +328,41 @@ def run_heap(test: HeapTest, *, store: RunStore | None = None, profile: Profile 
              progress: bool = False) -> RunRecord:
     """The finished heap run of ``test`` (from the store, or run now); its manifest holds the
     measured ``repose`` (``ReposeFit.to_dict``), also in ``repose.json``."""
-    store = store or RunStore("runs")
-    profile = profile or Profile()
-    version = liggghts_version(profile.binary)
-    key = {"experiment": "heap", "deck_templates": templates_digest("heap"), **test.to_params()}
+    return run_experiment(HEAP, test, store=store, profile=profile, progress=progress)
 
-    def produce(tmp: Path) -> dict:
-        facts = write_heap_inputs(test, tmp)
+
+class HeapTemplate:
+    """The heap test as an experiment template (experiments/template.py)."""
+
+    kind = "heap"
+
+    def key(self, test: HeapTest) -> dict:
+        return {"experiment": "heap", "deck_templates": templates_digest("heap"),
+                **test.to_params()}
+
+    def write_inputs(self, test: HeapTest, directory: Path) -> dict:
+        facts = write_heap_inputs(test, directory)
         facts["rest_speed_m_s"] = test.rest_speed_m_s
+        return facts
+
+    def execute(self, test: HeapTest, directory: Path, profile: Profile, progress: bool) -> str:
         total = test.fill_time_s + test.settle_time_s + test.max_time_s
-        screen = execute(tmp, "in.liggghts", profile=profile, timeout_s=test.timeout_s,
-                         progress_total_s=total if progress else None,
-                         time_columns={"v_t_fill": 0.0,
-                                       "v_t_release": test.fill_time_s + test.settle_time_s},
-                         description=test.label)
-        checked = check_heap_outputs(tmp, facts, screen)
-        checked["creep_m"] = creep(tmp, dt=facts["timestep_s"])
+        return execute(directory, "in.liggghts", profile=profile, timeout_s=test.timeout_s,
+                       progress_total_s=total if progress else None,
+                       time_columns={"v_t_fill": 0.0,
+                                     "v_t_release": test.fill_time_s + test.settle_time_s},
+                       description=test.label)
+
+    def read_results(self, test: HeapTest, directory: Path, facts: dict, screen: str) -> dict:
+        checked = check_heap_outputs(directory, facts, screen)
+        checked["creep_m"] = creep(directory, dt=facts["timestep_s"])
         try:
-            fit = measure_heap(tmp, toe_height_m=facts["median_d_eq_m"])
+            fit = measure_heap(directory, toe_height_m=facts["median_d_eq_m"])
             repose = fit.to_dict()
         except NotMeasurable as err:  # a heap too flat to have a flank: recorded, not hidden
             repose = {"angle_deg": float("nan"), "error": str(err)}
-        (tmp / FILES["repose"]).write_text(json.dumps(repose, indent=1))
-        return {"liggghts_version": version, **facts, **checked, "repose": repose}
+        (directory / FILES["repose"]).write_text(json.dumps(repose, indent=1))
+        return {**facts, **checked, "repose": repose}
 
-    return store.run("heap", key, produce)
+
+HEAP = HeapTemplate()
