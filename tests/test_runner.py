@@ -17,8 +17,18 @@ def test_missing_binary_says_how_to_install(tmp_path):
 
 
 @needs_liggghts
-def test_version_is_read_from_the_binary():
+def test_version_is_read_from_the_binary_and_writes_nothing_here(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    liggghts_version.cache_clear()
     assert liggghts_version().startswith("LIGGGHTS-PUBLIC 3.")
+    assert list(tmp_path.iterdir()) == []          # no log.liggghts in the caller's directory
+
+
+def test_the_version_probe_follows_liggghts_binary(monkeypatch):
+    monkeypatch.setenv("LIGGGHTS_BINARY", "/nonexistent/liggghts")
+    liggghts_version.cache_clear()
+    with pytest.raises(SolverNotFound, match="/nonexistent/liggghts"):
+        liggghts_version()
 
 
 @needs_liggghts
