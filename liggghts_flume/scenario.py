@@ -115,8 +115,13 @@ class Scenario:
         return self.contact if self.contact is not None else default_contact(self.shape)
 
     def replace(self, **changes) -> "Scenario":
-        """A changed copy (``dataclasses.replace``): a default contact (None) follows a change
-        of shape, a contact given stays."""
+        """A changed copy.  A default contact (None) follows a change of shape; so does a
+        contact that *is* the old shape's default (``default_contact``, e.g. written out by a
+        scenario file); any other contact given stays as it is."""
+        if ("shape" in changes and "contact" not in changes and self.contact is not None
+                and self.contact.source.startswith(_calibrated.SOURCE_PREFIX)
+                and self.contact == default_contact(self.shape)):
+            changes["contact"] = None
         return dataclasses.replace(self, **changes)
 
     def to_params(self) -> dict:

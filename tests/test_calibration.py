@@ -238,3 +238,22 @@ def test_calibrate_has_help_and_refuses_an_unknown_test(capsys):
     assert "drop" in capsys.readouterr().out
     with pytest.raises(SystemExit):
         main(["calibrate", "wall"])
+
+
+def test_the_default_contact_is_chosen_in_one_function_not_on_construction(calibrated_file,
+                                                                          monkeypatch):
+    from liggghts_flume import scenario as scenario_mod
+
+    calls = []
+    real = scenario_mod.default_contact
+    monkeypatch.setattr(scenario_mod, "default_contact",
+                        lambda shape, path=None: calls.append(shape) or real(shape, path))
+    s = Scenario(shape="spheres")
+    assert s.contact is None and calls == []                 # construction reads no file
+    assert s.contact_model.rolling_friction == 0.0765 and calls == ["spheres"]
+    assert s.to_params()["contact"]["rolling_friction"] == 0.0765
+    # a contact that is the old shape's default follows the shape; another one stays
+    written_out = Scenario(contact=real("clumps"))
+    assert written_out.replace(shape="spheres").contact_model == real("spheres")
+    own = Scenario(contact=ContactModel(friction=0.5))
+    assert own.replace(shape="spheres").contact_model.friction == 0.5
