@@ -40,6 +40,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+import pandas as pd
 from scipy import ndimage, stats
 
 from liggghts_flume.errors import FlumeInputError, NotMeasurable, check_int, check_positive, check_range
@@ -220,16 +221,10 @@ def _envelope(d, h, ring, q):
     if not len(d):
         return np.zeros(0), np.zeros(0)
     k = np.floor(np.asarray(d) / ring).astype(np.int64)
-    order = np.lexsort((h, k))
-    ks, hs = k[order], np.asarray(h)[order]
-    rings, start, count = np.unique(ks, return_index=True, return_counts=True)
-    keep = count >= 3
-    rings, start, count = rings[keep], start[keep], count[keep]
-    pos = q * (count - 1)                       # numpy's default (linear) quantile
-    lo = np.floor(pos).astype(np.int64)
-    hi = np.minimum(lo + 1, count - 1)
-    frac = pos - lo
-    env = hs[start + lo] * (1.0 - frac) + hs[start + hi] * frac
+    by_ring = pd.Series(np.asarray(h, float)).groupby(k)
+    count, quantile = by_ring.size(), by_ring.quantile(q)      # linear, as numpy's default
+    keep = (count >= 3).to_numpy()
+    rings, env = quantile.index.to_numpy()[keep], quantile.to_numpy()[keep]
     if len(env) >= 3:
         env = ndimage.median_filter(env, size=3, mode="nearest")
     return (rings + 0.5) * ring, env
