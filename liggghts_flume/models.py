@@ -16,6 +16,7 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .contact import ContactModel
 from .paths import data_path
 from .errors import FlumeInputError, ReadError, check_choice, check_positive, check_range
 
@@ -120,8 +121,6 @@ def load_model(name_or_path: str | Path | None = "baseline") -> FlumeModel:
         pad = PadSettings(**pad_doc)
     except FlumeInputError as err:
         raise FlumeInputError(f"{path}: [pad] {err.parameter}", err.value, err.allowed) from None
-    from .contact import ContactModel
-
     try:
         ContactModel(**contact)                # the ranges ContactModel allows
     except FlumeInputError as err:

@@ -51,6 +51,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from postproc.readers import read_dump_custom, read_dump_local
+
 from ..constants import GRAVITY_M_S2, SHAPES
 from ..contact import ContactModel, cor_from_damping_ratio, damping_ratio_from_cor
 from ..deck import contact_context, fmt, prime_seed, render, templates_digest
@@ -286,8 +288,6 @@ def write_drop_inputs(test: DropTest, run_dir: Path) -> dict:
 # --- measuring the rebound --------------------------------------------------------------
 
 def _initial_bottoms(run_dir: Path, multisphere: bool) -> pd.DataFrame:
-    from postproc.readers import read_dump_custom
-
     init = read_dump_custom(run_dir / FILES["initial"])
     key = "mol" if multisphere else "id"
     init["bottom"] = init["z"] - init["radius"]
@@ -295,8 +295,6 @@ def _initial_bottoms(run_dir: Path, multisphere: bool) -> pd.DataFrame:
 
 
 def _body_series(run_dir: Path, multisphere: bool) -> pd.DataFrame:
-    from postproc.readers import read_dump_custom, read_dump_local
-
     if multisphere:
         b = read_dump_local(run_dir / FILES["bodies"]).rename(
             columns={"b_id": "id", "b_x_1": "x", "b_x_2": "y", "b_x_3": "z", "b_v_3": "vz"})

@@ -44,6 +44,9 @@ from pathlib import Path
 
 import numpy as np
 
+from postproc.readers import read_dump_custom
+from postproc.repose import repose_angle
+
 from ..calibrated import calibrated_contact
 from ..constants import SHAPES
 from ..contact import ContactModel
@@ -291,8 +294,6 @@ def check_heap_outputs(run_dir: Path, facts: dict, screen: str) -> dict:
 
 def final_spheres(run_dir: Path) -> np.ndarray:
     """The heap's spheres (n, 4): x y z r."""
-    from postproc.readers import read_dump_custom
-
     df = read_dump_custom(Path(run_dir) / FILES["final_particles"])
     return df[["x", "y", "z", "radius"]].to_numpy()
 
@@ -300,8 +301,6 @@ def final_spheres(run_dir: Path) -> np.ndarray:
 def creep(run_dir: Path, window_s: float = 0.5, dt: float | None = None) -> float:
     """Largest sphere displacement (m) over the last ``window_s`` of the heap's formation
     (from the periodic particle dump): how far from final the measured heap still was."""
-    from postproc.readers import read_dump_custom
-
     p = read_dump_custom(Path(run_dir) / FILES["particles"])
     steps = np.sort(p["step"].unique())
     if len(steps) < 2:
@@ -318,8 +317,6 @@ def creep(run_dir: Path, window_s: float = 0.5, dt: float | None = None) -> floa
 
 def measure_heap(run_dir: Path, toe_height_m: float):
     """The angle of repose of a finished heap (``postproc.repose.repose_angle``)."""
-    from postproc.repose import repose_angle
-
     return repose_angle(final_spheres(run_dir), axis_xy=(0.0, 0.0), base_z=0.0,
                         sector_deg=(0.0, 90.0), toe_height_m=toe_height_m)
 
