@@ -32,6 +32,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from liggghts_flume.contact import ContactModel  # noqa: E402
+from liggghts_flume.errors import SolverFailed  # noqa: E402
 from liggghts_flume.experiments.flume import run_flume, write_flume_inputs  # noqa: E402
 from liggghts_flume.geometry import Flume  # noqa: E402
 from liggghts_flume.runner import Profile, liggghts_version  # noqa: E402
@@ -61,7 +62,7 @@ def liggghts_seconds(run_dir: Path, deck: str, extra: list[str]) -> float:
                          capture_output=True, text=True, errors="replace")
     dt = time.perf_counter() - t0
     if out.returncode != 0 or "ERROR" in out.stdout:
-        raise RuntimeError(f"{deck} failed in {run_dir}: {out.stdout[-600:]}")
+        raise SolverFailed(f"{deck} failed", run_dir, log_tail=out.stdout[-600:])
     return dt
 
 
@@ -89,7 +90,7 @@ def bench_deck_vs_handwritten(base: Scenario, work: Path, repeats: int) -> dict:
                    if re.match(r"fix\s+(pts|pdd|ms|ins|integrate)", l) or re.match(r"(run\s+1$|unfix\s+ins)", l)]
     (run_dir / "stones.in").write_text("\n".join(stone_lines) + "\n")
     shutil.copy(ROOT / "benchmarks" / "handwritten.in", run_dir / "handwritten.in")
-    c, contact = base.control, base.contact
+    c, contact = base.control, base.contact_model
     dt = facts["timestep_s"]
     var = lambda m: re.search(m, deck).group(1)  # noqa: E731
     extra = ["-var", "dt", repr(dt), "-var", "settle", str(int(round(c.settle_time_s / dt))),
@@ -176,17 +177,17 @@ def bench_timestep_margin(base: Scenario, work: Path, safeties: list[float]) -> 
     that still runs sanely."""
     rows = []
     for sf in safeties:
-        s = base.replace(contact=replace(base.contact, timestep_safety=sf))
+        s = base.replace(contact=replace(base.contact_model, timestep_safety=sf))
         try:
             t, d, m = timed_flume(s, work)
             vmax = float(re.search(r"FLUME_END .*vmax_m_s=([\d.eE+-]+)",
                                    (d / "screen.txt").read_text()).group(1))
             ok = vmax < 20.0
             rows.append({"safety": sf, "timestep_s": m["timestep_s"], "ok": ok, "vmax_end": vmax})
-        except Exception as err:  # a blown-up run is the answer here, recorded as such
+        except SolverFailed as err:  # a blown-up run is the answer here, recorded as such
             rows.append({"safety": sf, "ok": False, "error": str(err).splitlines()[0][:200]})
     stable = [r for r in rows if r["ok"]]
-    chosen = base.contact.timestep_safety
+    chosen = base.contact_model.timestep_safety
     largest = min(r["safety"] for r in stable) if stable else None
     return {"timestep": {"rows": rows, "chosen_safety": chosen, "smallest_stable_safety": largest,
                          "dt_margin": (chosen / largest) if largest else None}}

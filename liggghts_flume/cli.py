@@ -7,6 +7,7 @@
     flume run    FILE                                  the case of a scenario file
     flume sweep  SWEEP.toml [--out DIR]                a base scenario, values to vary, seeds
     flume chart  SWEEP_DIR [--force sensed|raw]        the design chart of a sweep
+    flume deck   [scenario options] --out DIR          one case's inputs, without running it
     flume plot   RUN_DIR [--out DIR]                   figures of a finished run
     flume demo   [--out results/demo]                  the default case end to end
     flume campaign [--small] [--workers N] [--scheduler ADDRESS] [--seeds 3] [--out DIR]
@@ -100,7 +101,7 @@ def _contact_for(a, shape: str):
     if path is None:
         return None
     from .calfile import require
-    from .calibration import calibrated_contact, read_calibrated
+    from .calibrated import calibrated_contact, read_calibrated
 
     if not Path(path).is_file():
         raise FlumeInputError("--calibration", path, "an existing calibration file (TOML, as "
@@ -138,14 +139,14 @@ def cmd_mesh(a) -> int:
 
 def cmd_stones(a) -> int:
     from .errors import check_choice
-    from .rocks import build_cluster
+    from .rocks import build_cluster, gradation_report
     from .scenario import SHAPES
 
     check_choice("shape", a.shape, SHAPES)
     cluster = build_cluster(a.cluster, a.shape, seed=a.seed, spheres_per_clump=a.spheres_per_clump)
     print(cluster.templates_table().to_string(index=False))
     print()
-    print(cluster.gradation_report().to_string())
+    print(gradation_report(cluster).to_string())
     return 0
 
 
@@ -174,6 +175,23 @@ def cmd_run(a) -> int:
     if getattr(a, "export", False):
         _export(record.path, None, 1, model)
     return rc
+
+
+def cmd_deck(a) -> int:
+    """The inputs of one flume run (deck, meshes, stone templates) without running LIGGGHTS:
+    what ``flume run`` would give the solver, to read or to run by hand."""
+    from .experiments.flume import write_flume_inputs
+    from .models import load_model
+
+    scenario = load_model(a.model).apply(_scenario(a))
+    out = Path(a.out)
+    if out.exists() and any(out.iterdir()):
+        raise FlumeInputError("--out", a.out, "a new or empty directory")
+    write_flume_inputs(scenario, out)
+    print(f"{out / 'in.liggghts'}: the deck of {scenario.label} "
+          f"(contact: {scenario.contact_model.source}); run it with: cd {out} && liggghts -in "
+          "in.liggghts")
+    return 0
 
 
 def cmd_plot(a) -> int:
@@ -300,7 +318,7 @@ def cmd_campaign(a) -> int:
     executor = DaskExecutor(a.scheduler) if a.scheduler else LocalPool(a.workers)
     name = "small" if a.small else "paper"
     print(f"campaign ({name} grid): {len(scenarios)} runs on {executor!r}; contact: "
-          f"{sorted({s.contact.source for s in scenarios})}; store {a.store}, results {a.out}")
+          f"{sorted({s.contact_model.source for s in scenarios})}; store {a.store}, results {a.out}")
     failed = None
     try:
         extra = {"model": model.label(), "model_source": model.source,
@@ -331,6 +349,7 @@ def cmd_campaign(a) -> int:
 
 
 def cmd_calibrate(a) -> int:
+    from . import calibrated
     from . import calibration as cal
 
     out, path = Path(a.out), a.calibration
@@ -340,13 +359,13 @@ def cmd_calibrate(a) -> int:
     model = {"normal_law": a.law, "rolling_model": a.rolling_model,
              "spheres_per_clump": a.spheres_per_clump}
     if path is not None:
-        cal.start_calibration_file(path, {k: v for k, v in model.items() if v is not None})
+        calibrated.start_calibration_file(path, {k: v for k, v in model.items() if v is not None})
     elif any(v is not None for v in model.values()):
         raise FlumeInputError("--law/--rolling-model/--spheres-per-clump", model,
                               "with --calibration FILE (inputs/calibrated.toml is the "
                               "default model's)")
-    n_clump = cal.calibration_model(path)["spheres_per_clump"]
-    shapes = tuple(a.shapes.split(",")) if a.shapes else cal.SHAPES
+    n_clump = calibrated.calibration_model(path)["spheres_per_clump"]
+    shapes = tuple(a.shapes.split(",")) if a.shapes else calibrated.SHAPES
     if a.test == "drop":
         plan = cal.DropPlan.quick() if a.quick else cal.DropPlan()
         plan = dataclasses.replace(plan, shapes=shapes, spheres_per_clump=n_clump,
@@ -417,6 +436,12 @@ def build_parser() -> argparse.ArgumentParser:
     _scenario_args(p)
     p.add_argument("--out", default=None, help="report directory (default RUN_DIR/report)")
     p.set_defaults(func=cmd_run, outputs={"store": "dir", "out": "dir"})
+
+    p = sub.add_parser("deck", help="write one flume case's inputs (deck, meshes, stones) "
+                                    "without running LIGGGHTS")
+    _scenario_args(p)
+    p.add_argument("--out", required=True, help="a new or empty directory")
+    p.set_defaults(func=cmd_deck, outputs={"out": "dir"})
 
     p = sub.add_parser("plot", help="summary and figures of a finished run")
     p.add_argument("run_dir")

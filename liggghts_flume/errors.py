@@ -40,6 +40,20 @@ class DamagedRun(ReadError):
         super().__init__(f"{run_dir}: {problem}")
 
 
+class NotMeasurable(FlumeError, ValueError):
+    """A finished run's output holds nothing to measure (a heap without a flank, no sphere in
+    the sector): the measure is NaN and the reason recorded.  Not a ReadError: a file that
+    cannot be read raises that, and it is never turned into NaN."""
+
+
+class NotBracketed(FlumeError, ArithmeticError):
+    """A calibration sweep's outputs do not cross the target, so no input can be read off."""
+
+
+class MeshError(FlumeError, RuntimeError):
+    """A mesh could not be built as asked (a geometry the mesher cannot honour)."""
+
+
 class SolverNotFound(FlumeError, RuntimeError):
     """The LIGGGHTS binary is missing."""
 
@@ -74,6 +88,26 @@ class SolverFailed(FlumeError, RuntimeError):
 
 class StonesLost(SolverFailed):
     """Stones left the simulation domain (or were never inserted)."""
+
+
+class RunsFailed(FlumeError, RuntimeError):
+    """Some runs of a study (a sweep) failed; the others' results were written.  ``failures``
+    holds what each failed run was and why."""
+
+    def __init__(self, message: str, failures: list):
+        self.failures = failures
+        super().__init__(message)
+
+
+class CampaignFailed(RunsFailed):
+    """Some runs of a campaign failed; the others' results were written."""
+
+    def __init__(self, failures: list, out: Path):
+        lines = [f"  {k['cluster']} {k['shape']} {k['angle_deg']:g} deg x={k['offset_m']:g} m "
+                 f"seed {k['seed']}: {type(e).__name__}: {str(e).splitlines()[0]}"
+                 for k, e in failures]
+        super().__init__(f"{len(failures)} run(s) failed (results of the others in {out}):\n"
+                         + "\n".join(lines), failures)
 
 
 # --- validators: each returns the value (as float/int) or raises FlumeInputError ---

@@ -16,9 +16,11 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .contact import ContactModel
+from .paths import data_path
 from .errors import FlumeInputError, ReadError, check_choice, check_positive, check_range
 
-MODEL_DIR = Path(__file__).resolve().parent.parent / "inputs" / "models"
+MODEL_DIR = data_path("models")
 WALL_CAPACITY_PA = 345e3          # the paper's wall pads
 BASE_CAPACITY_PA = 138e3          # the paper's landing pads
 CONTACT_KEYS = ("runout_friction", "runout_restitution", "wall_friction", "wall_restitution",
@@ -76,7 +78,7 @@ class FlumeModel:
         """``scenario`` with this model's contact changes (its calibrated contact otherwise)."""
         if not self.contact:
             return scenario
-        return scenario.replace(contact=dataclasses.replace(scenario.contact, **self.contact))
+        return scenario.replace(contact=dataclasses.replace(scenario.contact_model, **self.contact))
 
     def label(self) -> str:
         return self.name if not self.version else f"{self.name} (v{self.version})"
@@ -119,8 +121,6 @@ def load_model(name_or_path: str | Path | None = "baseline") -> FlumeModel:
         pad = PadSettings(**pad_doc)
     except FlumeInputError as err:
         raise FlumeInputError(f"{path}: [pad] {err.parameter}", err.value, err.allowed) from None
-    from .contact import ContactModel
-
     try:
         ContactModel(**contact)                # the ranges ContactModel allows
     except FlumeInputError as err:

@@ -9,24 +9,20 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+import pandas as pd
+from liggghts_flume.atomic import json_default, write_text
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
+from .plotting import pyplot
 
 
-def _atomic(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    tmp.write_text(text)
-    os.replace(tmp, path)
+_atomic = write_text         # liggghts_flume.atomic: the one home of atomic writes
 
 
 def plot_residuals(cells: pd.DataFrame, out: Path) -> Path:
+    plt = pyplot()
     fig, axes = plt.subplots(1, 3, figsize=(13, 4), sharey=True)
     markers = {"wall": "o", "base": "s"}
     for loc, g in cells.groupby("location"):
@@ -52,6 +48,7 @@ def plot_residuals(cells: pd.DataFrame, out: Path) -> Path:
 
 
 def plot_profiles(ranking: list[dict], out: Path) -> Path:
+    plt = pyplot()
     n = len(ranking)
     cols = min(4, n)
     rows = int(math.ceil(n / cols))
@@ -82,6 +79,7 @@ def plot_profiles(ranking: list[dict], out: Path) -> Path:
 
 def plot_measured_vs_sim(cells: pd.DataFrame, preds: dict, best: str | None, estimate,
                          out: Path) -> Path:
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(5.2, 5))
     m = np.exp(cells["y"])
     ax.errorbar(cells["sim_baseline_N"], m, yerr=None, fmt="o", mfc="none", label="baseline")
@@ -184,9 +182,4 @@ def write_report(report: dict, cells: pd.DataFrame, preds: dict, ranking: list[d
     return out_dir / "report.md"
 
 
-def _json_default(o):
-    if isinstance(o, (np.floating, np.integer)):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    raise TypeError(type(o).__name__)
+_json_default = json_default

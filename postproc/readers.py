@@ -36,7 +36,10 @@ def read_ave_time(path: Path | str) -> pd.DataFrame:
                 break
     if header is None:
         raise ReadError(f"{path}: no '# TimeStep ...' header line; not a fix ave/time file")
-    data = np.loadtxt(path, comments="#", ndmin=2)
+    try:
+        data = np.loadtxt(path, comments="#", ndmin=2)
+    except ValueError as err:                  # a row that is not numbers, or is cut short
+        raise ReadError(f"{path}: malformed fix ave/time rows ({err})") from None
     if data.size and data.shape[1] != len(header):
         raise ReadError(f"{path}: {data.shape[1]} columns but the header names {len(header)}")
     return pd.DataFrame(data.reshape(-1, len(header)), columns=[_clean(h) for h in header])
@@ -52,15 +55,16 @@ def _frames(path: Path, count_item: str, rows_item: str):
             continue
         step = int(lines[i + 1])
         if not lines[i + 2].startswith(f"ITEM: {count_item}"):
-            raise ValueError(f"expected 'ITEM: {count_item}' after step {step}")
+            raise ReadError(f"{path}: expected 'ITEM: {count_item}' after step {step}")
         n = int(lines[i + 3])
         j = i + 4
         while not lines[j].startswith(f"ITEM: {rows_item}"):
             j += 1
         columns = lines[j][len(f"ITEM: {rows_item}"):].split()
         rows = lines[j + 1:j + 1 + n]
-        if len(rows) < n:
-            raise ValueError(f"frame at step {step} is truncated")
+        if len(rows) < n or not all(r.strip() for r in rows):   # a cut-off last frame
+            raise ReadError(f"{path}: frame at step {step} is truncated "
+                            f"({sum(1 for r in rows if r.strip())} of {n} rows)")
         yield step, columns, "\n".join(rows) + "\n", n
         i = j + 1 + n
 
@@ -81,6 +85,8 @@ def _read_dump(path: Path | str, count_item: str, rows_item: str, what: str,
             if n and (wanted is None or step in wanted):
                 blocks.append(block)
                 steps.append(np.full(n, step, dtype=np.int64))
+    except ReadError:
+        raise
     except (ValueError, IndexError) as err:  # a truncated or foreign file
         raise ReadError(f"{path}: malformed {what} ({err})") from None
     if columns is None:
@@ -89,7 +95,13 @@ def _read_dump(path: Path | str, count_item: str, rows_item: str, what: str,
     if not blocks:
         return pd.DataFrame({"step": np.array([], dtype=np.int64),
                              **{c: np.array([]) for c in names}})
-    data = np.loadtxt(io.StringIO("".join(blocks)), ndmin=2)
+    try:
+        data = np.loadtxt(io.StringIO("".join(blocks)), ndmin=2)
+    except ValueError as err:                  # a row that is not numbers, or is cut short
+        raise ReadError(f"{path}: malformed {what} rows ({err})") from None
+    if data.shape[1] != len(names):
+        raise ReadError(f"{path}: {data.shape[1]} values a row but the header names "
+                        f"{len(names)} columns")
     df = pd.DataFrame(data, columns=names)
     df.insert(0, "step", np.concatenate(steps))
     return df
@@ -147,5 +159,6 @@ def read_vtk(path: Path | str):
         raise ReadError(f"{path}: no such file (VTK)")
     try:
         return pv.read(path)
-    except Exception as err:  # pyvista raises bare Exceptions for unreadable files
+    except (ValueError, TypeError, KeyError, IndexError, AttributeError, OSError,
+            RuntimeError) as err:      # what pyvista/VTK raise for an unreadable file
         raise ReadError(f"{path}: not a readable VTK file ({err})") from err

@@ -40,9 +40,10 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+import pandas as pd
 from scipy import ndimage, stats
 
-from liggghts_flume.errors import FlumeInputError, check_int, check_positive, check_range
+from liggghts_flume.errors import FlumeInputError, NotMeasurable, check_int, check_positive, check_range
 
 COLLAPSE_LAYERS = 1.5   # a crest below 1.5 toe heights (one layer of stones) is no heap
 
@@ -147,7 +148,7 @@ def repose_angle(spheres, axis_xy=(0.0, 0.0), *, base_z: float = 0.0,
 
     dist, env = _envelope(d[inside], h[inside], ring, quantile)
     if not len(env) or env.max() <= 0.0:
-        raise ValueError("no sphere above the base in the sector: no heap to measure")
+        raise NotMeasurable("no sphere above the base in the sector: no heap to measure")
     c = int(np.argmax(env))
     if env[c] < COLLAPSE_LAYERS * toe:
         return ReposeFit(angle_deg=0.0, crest_height_m=float(env[c]),
@@ -158,7 +159,7 @@ def repose_angle(spheres, axis_xy=(0.0, 0.0), *, base_z: float = 0.0,
                          ring_used=np.zeros(len(dist), bool), collapsed=True)
     top = _top_to_toe(dist, env, toe, ring)
     if top is None:
-        raise ValueError(f"the profile does not fall below {toe / 2:.3g} m beyond its crest "
+        raise NotMeasurable(f"the profile does not fall below {toe / 2:.3g} m beyond its crest "
                          f"(at {dist[c]:.3f} m): no toe within {reach:.3f} m")
     angle, crest, toe_d = top
     used, slope, inter, s_lo, s_hi = _flank(dist, env, crest, toe_d)
@@ -220,16 +221,10 @@ def _envelope(d, h, ring, q):
     if not len(d):
         return np.zeros(0), np.zeros(0)
     k = np.floor(np.asarray(d) / ring).astype(np.int64)
-    order = np.lexsort((h, k))
-    ks, hs = k[order], np.asarray(h)[order]
-    rings, start, count = np.unique(ks, return_index=True, return_counts=True)
-    keep = count >= 3
-    rings, start, count = rings[keep], start[keep], count[keep]
-    pos = q * (count - 1)                       # numpy's default (linear) quantile
-    lo = np.floor(pos).astype(np.int64)
-    hi = np.minimum(lo + 1, count - 1)
-    frac = pos - lo
-    env = hs[start + lo] * (1.0 - frac) + hs[start + hi] * frac
+    by_ring = pd.Series(np.asarray(h, float)).groupby(k)
+    count, quantile = by_ring.size(), by_ring.quantile(q)      # linear, as numpy's default
+    keep = (count >= 3).to_numpy()
+    rings, env = quantile.index.to_numpy()[keep], quantile.to_numpy()[keep]
     if len(env) >= 3:
         env = ndimage.median_filter(env, size=3, mode="nearest")
     return (rings + 0.5) * ring, env

@@ -1,7 +1,6 @@
 """The benchmark harness runs on a tiny case (no timing is asserted: benchmarks are not tests)."""
 
 import json
-import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -12,7 +11,6 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 @pytest.mark.liggghts
-@pytest.mark.skipif(shutil.which("liggghts") is None, reason="LIGGGHTS not installed")
 def test_benchmark_harness_runs_on_a_tiny_case(tmp_path):
     out = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "run.py"), "--quick",
                           "--only", "deck", "bed", "--out", str(tmp_path)],

@@ -52,8 +52,8 @@ def test_paper_grid_is_144_distinct_runs_with_the_default_contact():
     assert {k[2] for k in keys} == {0.0, 0.25, 0.40, 0.60}
     assert {k[4] for k in keys} == {1, 2, 3}
     for shape in ("spheres", "clumps"):
-        default = Scenario(shape=shape).contact
-        assert all(s.contact == default for s in g if s.shape == shape)
+        default = Scenario(shape=shape).contact_model
+        assert all(s.contact_model == default for s in g if s.shape == shape)
     assert len({s.to_params().__repr__() for s in g}) == 144
 
 
@@ -143,6 +143,7 @@ def test_headline_table_bolds_the_shape_nearer_the_measurement():
     assert all(line.split("|")[6].strip().startswith("**") for line in lines[2:])
 
 
+@pytest.mark.liggghts
 def test_a_run_that_loses_a_stone_is_retried_at_a_finer_step(tmp_path, monkeypatch):
     """The retry's control flow: LIGGGHTS' lost-stone failure is stood in for at the default
     step (a real one takes a 53-clump run); the retry at the finer step is a real run."""
@@ -151,12 +152,12 @@ def test_a_run_that_loses_a_stone_is_retried_at_a_finer_step(tmp_path, monkeypat
     from liggghts_flume.errors import StonesLost
 
     scenario = reduced_scenario(shape="spheres", seed=5)
-    assert scenario.contact.timestep_safety < execute.RETRY_TIMESTEP_SAFETY
+    assert scenario.contact_model.timestep_safety < execute.RETRY_TIMESTEP_SAFETY
     real, calls = flume_mod.run_flume, []
 
     def losing_at_the_default_step(sc, **kw):
-        calls.append(sc.contact.timestep_safety)
-        if sc.contact.timestep_safety < execute.RETRY_TIMESTEP_SAFETY:
+        calls.append(sc.contact_model.timestep_safety)
+        if sc.contact_model.timestep_safety < execute.RETRY_TIMESTEP_SAFETY:
             raise StonesLost("LIGGGHTS failed (exit code 1)", None,
                              "ERROR: Lost atoms: original 4 current 3")
         return real(sc, **kw)
@@ -164,7 +165,7 @@ def test_a_run_that_loses_a_stone_is_retried_at_a_finer_step(tmp_path, monkeypat
     monkeypatch.setattr(flume_mod, "run_flume", losing_at_the_default_step)
     store = str(tmp_path / "runs")
     row = execute.run_task(scenario, store)
-    assert calls == [scenario.contact.timestep_safety, execute.RETRY_TIMESTEP_SAFETY]
+    assert calls == [scenario.contact_model.timestep_safety, execute.RETRY_TIMESTEP_SAFETY]
     assert row["timestep_safety"] == execute.RETRY_TIMESTEP_SAFETY and row["n_stones_lost"] == 0
     calls.clear()                      # resumed: the retry is found, the original not re-run
     assert execute.run_task(scenario, store) == row and calls == []
@@ -179,7 +180,7 @@ def test_a_run_that_loses_a_stone_is_retried_at_a_finer_step(tmp_path, monkeypat
     assert calls == [] and out["run_dir"] == row["run_dir"] and out["observations"][0]["wall"] > 0
     other = scenario.replace(seed=6)
     out = _task(other, store, (SensorSettings(),))
-    assert calls == [other.contact.timestep_safety, execute.RETRY_TIMESTEP_SAFETY]
+    assert calls == [other.contact_model.timestep_safety, execute.RETRY_TIMESTEP_SAFETY]
     assert out["run_dir"] != row["run_dir"] and out["observations"][0]["wall"] >= 0
 
 
@@ -328,7 +329,9 @@ def test_dask_executor_gives_the_local_results(killed_and_resumed, dask_cluster,
     assert fresh.n_computed == 1
     a = FlumeRunResult(run_path(scenario, RunStore(store)))
     b = FlumeRunResult(run_path(scenario, RunStore(tmp_path / "runs")))
-    assert a.manifest["created_utc"] != b.manifest["created_utc"] or a.path != b.path
+    # the same key (one directory name) in two stores, computed a second time on Dask
+    assert a.path.name == b.path.name and a.path.parent != b.path.parent
+    assert b.manifest["created_utc"] >= a.manifest["created_utc"]
     np.testing.assert_array_equal(a.forces_all.to_numpy(), b.forces_all.to_numpy())
     np.testing.assert_array_equal(a.normal_force("wall_pad"), b.normal_force("wall_pad"))
     mine = _comparable(fresh.runs, drop=["run_dir", "created_utc", "wallclock_s"])

@@ -381,11 +381,11 @@ def test_liggghts_reads_every_part_and_opens_the_door_downstream(tmp_path):
     """All parts import without a warning (angles, duplicates, neighbours, domain), a prism
     insertion fills, and `fix move/mesh rotate` with a positive period about door_hinge()
     turns the door the way :meth:`Flume.door_rotation` does (right-hand rule)."""
-    import shutil
     import subprocess
 
-    exe = shutil.which("liggghts")
-    assert exe is not None, "LIGGGHTS not installed (make system-deps)"
+    from liggghts_flume.runner import Profile
+
+    exe = Profile().resolve()              # skipped where absent: tests/conftest.py
     f = Flume(wall_offset_m=0.25)
     names = list(f.write_stl(tmp_path))
     origin, axis = f.door_hinge()

@@ -51,16 +51,19 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..contact import GRAVITY_M_S2, ContactModel, cor_from_damping_ratio, damping_ratio_from_cor
+from postproc.readers import read_dump_custom, read_dump_local
+
+from ..constants import GRAVITY_M_S2, SHAPES
+from ..contact import ContactModel, cor_from_damping_ratio, damping_ratio_from_cor
 from ..deck import contact_context, fmt, prime_seed, render, templates_digest
-from ..errors import SolverFailed, StonesLost, check_choice, check_int, check_positive, check_range
+from ..errors import FlumeInputError, SolverFailed, StonesLost, check_choice, check_int, check_positive, check_range
 from ..geometry.mesh2d import grid
 from ..geometry.meshes import join, planar_mesh, write_ascii_stl
 from ..rocks import build_cluster
-from ..runner import Profile, execute, liggghts_version
+from ..runner import Profile, execute
 from ..runstore import RunRecord, RunStore
+from .template import run_experiment
 
-SHAPES = ("clumps", "spheres")
 # LIGGGHTS 3.8 refuses coefficientRestitution <= 0.05 (global_properties.cpp: "0.05 <
 # coefficientRestitution <= 1 required"): the largest damping ratio it can be given
 MAX_DAMPING_RATIO = damping_ratio_from_cor(0.05)      # 0.690
@@ -96,7 +99,7 @@ class DropTest:
         check_range("damping_ratio", self.damping_ratio, 0.0, MAX_DAMPING_RATIO,
                     hi_open=True)
         if not isinstance(self.no_tension, bool):
-            check_choice("no_tension", self.no_tension, (True, False))
+            raise FlumeInputError("no_tension", self.no_tension, "one of True, False")
         check_range("drop_height_m", self.drop_height_m, 0.0, 20.0, lo_open=True, unit="m")
         check_int("n_orientations", self.n_orientations, 1, 1000)
         check_int("seed", self.seed, 0, 2**31 - 1)
@@ -285,8 +288,6 @@ def write_drop_inputs(test: DropTest, run_dir: Path) -> dict:
 # --- measuring the rebound --------------------------------------------------------------
 
 def _initial_bottoms(run_dir: Path, multisphere: bool) -> pd.DataFrame:
-    from postproc.readers import read_dump_custom
-
     init = read_dump_custom(run_dir / FILES["initial"])
     key = "mol" if multisphere else "id"
     init["bottom"] = init["z"] - init["radius"]
@@ -294,8 +295,6 @@ def _initial_bottoms(run_dir: Path, multisphere: bool) -> pd.DataFrame:
 
 
 def _body_series(run_dir: Path, multisphere: bool) -> pd.DataFrame:
-    from postproc.readers import read_dump_custom, read_dump_local
-
     if multisphere:
         b = read_dump_local(run_dir / FILES["bodies"]).rename(
             columns={"b_id": "id", "b_x_1": "x", "b_x_2": "y", "b_x_3": "z", "b_v_3": "vz"})
@@ -487,22 +486,34 @@ def run_drop(test: DropTest, *, store: RunStore | None = None, profile: Profile 
              progress: bool = False) -> RunRecord:
     """The finished drop run of ``test`` (from the store, or run now); its manifest holds
     ``rebound`` = ``summarize`` of the ensemble and the run holds ``rebounds.csv``."""
-    store = store or RunStore("runs")
-    profile = profile or Profile()
-    version = liggghts_version(profile.binary)
-    key = {"experiment": "drop", "deck_templates": templates_digest(), **test.to_params()}
+    return run_experiment(DROP, test, store=store, profile=profile, progress=progress)
 
-    def produce(tmp: Path) -> dict:
-        facts = write_drop_inputs(test, tmp)
-        screen = execute(tmp, "in.liggghts", profile=profile, timeout_s=test.timeout_s,
-                         description=test.label)
-        check_drop_outputs(tmp, facts, screen)
-        sites = pd.read_csv(tmp / "sites.csv")
-        df = _measure(tmp, sites, {"parameters": test.to_params(), **facts})
-        df.to_csv(tmp / FILES["rebounds"], index=False)
-        return {"liggghts_version": version, **facts, "rebound": summarize(df)}
 
-    return store.run("drop", key, produce)
+class DropTemplate:
+    """The drop test as an experiment template (experiments/template.py)."""
+
+    kind = "drop"
+
+    def key(self, test: DropTest) -> dict:
+        return {"experiment": "drop", "deck_templates": templates_digest("drop"),
+                **test.to_params()}
+
+    def write_inputs(self, test: DropTest, directory: Path) -> dict:
+        return write_drop_inputs(test, directory)
+
+    def execute(self, test: DropTest, directory: Path, profile: Profile, progress: bool) -> str:
+        return execute(directory, "in.liggghts", profile=profile, timeout_s=test.timeout_s,
+                       description=test.label)
+
+    def read_results(self, test: DropTest, directory: Path, facts: dict, screen: str) -> dict:
+        check_drop_outputs(directory, facts, screen)
+        sites = pd.read_csv(directory / "sites.csv")
+        df = _measure(directory, sites, {"parameters": test.to_params(), **facts})
+        df.to_csv(directory / FILES["rebounds"], index=False)
+        return {**facts, "rebound": summarize(df)}
+
+
+DROP = DropTemplate()
 
 
 def read_rebounds(record: RunRecord) -> pd.DataFrame:

@@ -109,10 +109,10 @@ class ContactCause(Cause):
     baseline_property: ClassVar[str]
 
     def baseline(self, scenario, sensors):
-        return float(getattr(scenario.contact, self.baseline_property))
+        return float(getattr(scenario.contact_model, self.baseline_property))
 
     def apply_run(self, scenario, value):
-        c = replace(scenario.contact, **{self.contact_field: float(self.check(value))})
+        c = replace(scenario.contact_model, **{self.contact_field: float(self.check(value))})
         return scenario.replace(contact=c)
 
 
@@ -126,7 +126,7 @@ REGISTRY: dict[str, Cause] = {}
 def register(cls):
     """Class decorator: add one instance of ``cls`` to the registry under ``cls.name``."""
     if cls.name in REGISTRY:
-        raise ValueError(f"cause {cls.name!r} registered twice")
+        raise FlumeInputError("cause", cls.name, "a name not registered yet")
     REGISTRY[cls.name] = cls()
     return cls
 
