@@ -264,16 +264,18 @@ def _campaign_base(path: str, table6: bool):
     the contact follows each shape (``--contact``/``--calibration``), so the file may not
     change the contact."""
     from .contact import ContactModel
+    from .scenario import default_contact
     from .scenario_file import load_scenario_file
 
     if not Path(path).is_file():
         raise FlumeInputError("--base", path, "an existing scenario file (flume init writes one)")
     s = load_scenario_file(path).scenario
-    if s.contact not in (ContactModel.calibrated(s.shape), ContactModel()):
+    if s.contact not in (None, default_contact(s.shape), ContactModel()):
         raise FlumeInputError("--base", path, "a scenario file without [contact] changes (the "
                               "campaign's contact follows each shape: choose it with --contact, "
                               "--calibration or --model)")
-    return s.replace(contact=ContactModel()) if table6 else s
+    # None: each shape of the grid takes its own default (scenario.default_contact)
+    return s.replace(contact=ContactModel() if table6 else None)
 
 
 def cmd_campaign(a) -> int:
