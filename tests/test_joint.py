@@ -119,6 +119,11 @@ def test_two_frame_formations_cannot_be_combined(tmp_path):
         joint.Model(("sensor_window", "sensor_scan_rate"))
 
 
+def test_two_recalibrated_choices_cannot_be_combined():
+    with pytest.raises(FlumeInputError, match="one re-calibrated model choice at a time"):
+        joint.Model(("contact_law", "rolling_model"), shape="clumps")
+
+
 def _with_law_variant(feats, t, meas_path, planted, rng, shape=None, shape_shift=0.0,
                       columns=(("normal_law", "hertz"),)):
     """Add seed-1 runs of a re-calibrated model choice (by default contact_law = hertz: other

@@ -280,6 +280,12 @@ class Model:
         if len(set(axes)) != len(axes):
             raise FlumeInputError("causes", ",".join(self.causes),
                                   "causes on different axes (one frame formation at a time)")
+        # each re-calibrated choice's runs sit at its own calibration; two together would
+        # need their own calibration and runs, which no additive surrogate stands in for
+        if sum(c in DISCRETE_RUN_CAUSES for c in self.causes) > 1:
+            raise FlumeInputError("causes", ",".join(self.causes),
+                                  "one re-calibrated model choice at a time (a combination "
+                                  "has no calibration and no runs of its own)")
 
     def shapes(self) -> list[str]:
         return list(JOINT_CAUSES["shape"].nodes) if "shape" in self.causes else [self.shape]
