@@ -152,21 +152,27 @@ def _with_law_variant(feats, t, meas_path, planted, rng, shape=None, shape_shift
     return pd.concat([feats, var], ignore_index=True)
 
 
-def test_a_recalibrated_choice_and_a_pad_cause_are_selected_together(tmp_path):
-    """A discrete run cause (its variant runs differ in their calibrated contact inputs too)
-    planted with a pad window: both are selected, the law at its planted category."""
+def _planted_choice(tmp_path, label, **variant):
+    """A fresh seed, a planted pad window and the cell data of a re-calibrated choice's
+    variant runs (``variant``: ``_with_law_variant``'s options) measured with that window."""
     seed = random.SystemRandom().randrange(10 ** 6)
     rng = np.random.default_rng(seed)
     planted = {"sensor_window": math.exp(random.Random(seed).uniform(math.log(0.03),
                                                                       math.log(0.3)))}
-    print(f"replay: seed {seed}, planted {planted}, contact_law hertz")
+    print(f"replay: seed {seed}, planted {planted}, {label}")
     cells = _cells()
     t = _truth(rng, len(cells))
     feats, _ = _tables(t, cells, {}, rng)
     path = tmp_path / "measured.csv"
-    feats = _with_law_variant(feats, t, path, planted, rng)
+    feats = _with_law_variant(feats, t, path, planted, rng, **variant)
     mc, s2, _ = measured_cells(path)
-    data = joint.build(mc, feats, s2_lab=s2)
+    return seed, planted, joint.build(mc, feats, s2_lab=s2)
+
+
+def test_a_recalibrated_choice_and_a_pad_cause_are_selected_together(tmp_path):
+    """A discrete run cause (its variant runs differ in their calibrated contact inputs too)
+    planted with a pad window: both are selected, the law at its planted category."""
+    seed, planted, data = _planted_choice(tmp_path, "contact_law hertz")
     assert data.run_axes["contact_law"]["spheres"] == ("hooke", ["hertz"])
     sel = joint.forward_selection(data, ["sensor_window", "sensor_capacity", "contact_law"],
                                   seed=seed)
@@ -180,19 +186,8 @@ def test_a_clumps_only_choice_is_selected_by_the_clumps_selection_only(tmp_path)
     """A re-calibrated choice that exists for clumps only (24-sphere clumps), planted in the
     clumps: the spheres' selection cannot try it, the clumps' selection keeps it with the pad
     window.  (The criticism runs both: round2.clumps_selection.)"""
-    seed = random.SystemRandom().randrange(10 ** 6)
-    rng = np.random.default_rng(seed)
-    planted = {"sensor_window": math.exp(random.Random(seed).uniform(math.log(0.03),
-                                                                      math.log(0.3)))}
-    print(f"replay: seed {seed}, planted {planted}, clump_resolution 24")
-    cells = _cells()
-    t = _truth(rng, len(cells))
-    feats, _ = _tables(t, cells, {}, rng)
-    path = tmp_path / "measured.csv"
-    feats = _with_law_variant(feats, t, path, planted, rng, shape="clumps", shape_shift=-0.6,
-                              columns=(("spheres_per_clump", 24),))
-    mc, s2, _ = measured_cells(path)
-    data = joint.build(mc, feats, s2_lab=s2)
+    seed, planted, data = _planted_choice(tmp_path, "clump_resolution 24", shape="clumps",
+                                          shape_shift=-0.6, columns=(("spheres_per_clump", 24),))
     assert data.run_axes["clump_resolution"] == {"clumps": (12, [24])}
     names = ["sensor_window", "sensor_capacity", "clump_resolution"]
     spheres = joint.forward_selection(data, names, seed=seed)
