@@ -78,15 +78,19 @@ def bench_deck_vs_handwritten(base: Scenario, work: Path, repeats: int) -> dict:
     run_dir = work / "handwritten"
     run_dir.mkdir(parents=True, exist_ok=True)
     facts = write_flume_inputs(base, run_dir)
-    deck = (run_dir / "in.liggghts").read_text()
-    # The hand-written deck includes the same meshes and stones verbatim.
-    mesh_lines = [l for l in deck.splitlines()
+    # ours is two decks, the settling (settle.in, writes settled.restart here) and the release
+    # from it (in.liggghts, whose default restart is that file); the hand-written deck does both
+    # in one process and includes the same meshes and stones verbatim.
+    release = (run_dir / "in.liggghts").read_text()
+    settle = (run_dir / "settle.in").read_text()
+    deck = settle + release
+    mesh_lines = [l for l in release.splitlines()
                   if re.match(r"fix\s+\S+ all mesh/surface", l) or l.startswith("fix             walls")]
     (run_dir / "meshes.in").write_text("\n".join(mesh_lines) + "\n")
-    material_lines = [l for l in deck.splitlines()
+    material_lines = [l for l in settle.splitlines()
                       if re.match(r"(fix\s+m\d+ all property/global|pair_style|pair_coeff)", l)]
     (run_dir / "materials.in").write_text("\n".join(material_lines) + "\n")
-    stone_lines = [l for l in deck.splitlines()
+    stone_lines = [l for l in settle.splitlines()
                    if re.match(r"fix\s+(pts|pdd|ms|ins|integrate)", l) or re.match(r"(run\s+1$|unfix\s+ins)", l)]
     (run_dir / "stones.in").write_text("\n".join(stone_lines) + "\n")
     shutil.copy(ROOT / "benchmarks" / "handwritten.in", run_dir / "handwritten.in")
@@ -104,7 +108,8 @@ def bench_deck_vs_handwritten(base: Scenario, work: Path, repeats: int) -> dict:
              "-var", "omega", var(r"omega_door equal .*\*(\S+)\n")]
     ours, hand = [], []
     for _ in range(repeats):
-        ours.append(liggghts_seconds(run_dir, "in.liggghts", []))
+        ours.append(liggghts_seconds(run_dir, "settle.in", [])
+                    + liggghts_seconds(run_dir, "in.liggghts", []))
         hand.append(liggghts_seconds(run_dir, "handwritten.in", extra))
     n = facts["n_spheres_expected"] * int(round((c.settle_time_s + c.max_time_s) / dt))
     ratio = [h / o for o, h in zip(ours, hand)]   # throughput ours / hand = t_hand / t_ours

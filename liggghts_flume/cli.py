@@ -188,9 +188,9 @@ def cmd_deck(a) -> int:
     if out.exists() and any(out.iterdir()):
         raise FlumeInputError("--out", a.out, "a new or empty directory")
     write_flume_inputs(scenario, out)
-    print(f"{out / 'in.liggghts'}: the deck of {scenario.label} "
-          f"(contact: {scenario.contact_model.source}); run it with: cd {out} && liggghts -in "
-          "in.liggghts")
+    print(f"{out / 'settle.in'} and {out / 'in.liggghts'}: the settling and the release of "
+          f"{scenario.label} (contact: {scenario.contact_model.source}); run them with: "
+          f"cd {out} && liggghts -in settle.in && liggghts -in in.liggghts")
     return 0
 
 

@@ -45,7 +45,8 @@ PACKAGE_DIR = Path(__file__).resolve().parent
 # stones (rocks/) and the contact (contact.py) are written by every experiment; the heap test
 # takes the drop test's meshes and the flume's cluster insertion.
 INPUT_SOURCES = {
-    "flume": ("templates/common.j2", "templates/flume.in.j2", "geometry/*.py", "rocks/*.py",
+    "flume": ("templates/common.j2", "templates/flume-settle.in.j2", "templates/flume.in.j2",
+              "geometry/*.py", "rocks/*.py",
               "contact.py", "deck.py", "scenario.py", "experiments/flume.py"),
     "drop": ("templates/common.j2", "templates/drop.in.j2", "geometry/mesh2d.py",
              "geometry/meshes.py", "rocks/*.py", "contact.py", "deck.py", "experiments/drop.py"),

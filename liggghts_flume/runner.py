@@ -49,10 +49,13 @@ class Profile:
             raise SolverNotFound(f"LIGGGHTS binary {self.binary!r} not found on PATH; {INSTALL_HINT}")
         return path
 
-    def command(self, deck: str, log: str) -> list[str]:
+    def command(self, deck: str, log: str, variables: dict[str, str] | None = None) -> list[str]:
+        """The command line; ``variables`` become ``-var NAME VALUE`` (they override a deck's
+        ``variable NAME index ...`` default)."""
         # stdbuf: unbuffered output, else an error printed just before MPI_Abort is lost.
         unbuffer = ["stdbuf", "-o0", "-e0"] if shutil.which("stdbuf") else []
-        return [*unbuffer, *self.launcher, self.resolve(), "-in", deck, "-log", log]
+        var = [w for name, value in (variables or {}).items() for w in ("-var", name, str(value))]
+        return [*unbuffer, *self.launcher, self.resolve(), *var, "-in", deck, "-log", log]
 
 
 @lru_cache(maxsize=8)
@@ -157,8 +160,10 @@ class _ProgressReader(threading.Thread):
 
 def execute(run_dir: Path, deck: str = "in.liggghts", *, profile: Profile | None = None,
             timeout_s: float = 3600.0, progress_total_s: float | None = None,
-            time_columns: dict[str, float] | None = None, description: str = "LIGGGHTS") -> str:
+            time_columns: dict[str, float] | None = None, description: str = "LIGGGHTS",
+            variables: dict[str, str] | None = None) -> str:
     """Run ``deck`` in ``run_dir``; return LIGGGHTS' screen output.  Raise on any failure.
+    ``variables``: the deck's index variables set on the command line (``-var``).
 
     The progress bar follows simulated time: ``time_columns`` maps thermo column names to
     the offset (s) added to them, e.g. settling first, then the release after it.
@@ -166,7 +171,7 @@ def execute(run_dir: Path, deck: str = "in.liggghts", *, profile: Profile | None
     profile = profile or Profile()
     timeout_s = check_positive("timeout_s", timeout_s, "s")
     run_dir = Path(run_dir)
-    cmd = profile.command(deck, "log.liggghts")
+    cmd = profile.command(deck, "log.liggghts", variables)
     bar = None
     if progress_total_s:
         bar = progress_bar(progress_total_s, description, "s simulated",

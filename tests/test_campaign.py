@@ -32,6 +32,11 @@ needs_liggghts = [pytest.mark.liggghts,
                                      reason="LIGGGHTS not installed (make system-deps)")]
 
 
+# where, when and how long, not what: a run's settling time depends on which run of its
+# settled state came first
+VOLATILE = ["run_dir", "created_utc", "wallclock_s", "settle_wallclock_s"]
+
+
 def tiny_grid():
     """2 configurations (clumps, spheres at 60 deg, wall at 0.25 m) x 2 seeds, 4 stones,
     0.2 s of settling and 0.6 s of flow (the first stone reaches the wall at ~0.5 s)."""
@@ -334,10 +339,10 @@ def test_dask_executor_gives_the_local_results(killed_and_resumed, dask_cluster,
     assert b.manifest["created_utc"] >= a.manifest["created_utc"]
     np.testing.assert_array_equal(a.forces_all.to_numpy(), b.forces_all.to_numpy())
     np.testing.assert_array_equal(a.normal_force("wall_pad"), b.normal_force("wall_pad"))
-    mine = _comparable(fresh.runs, drop=["run_dir", "created_utc", "wallclock_s"])
+    mine = _comparable(fresh.runs, drop=VOLATILE)
     theirs = _comparable(local.runs[local.runs["seed"].eq(scenario.seed)
                                     & local.runs["shape"].eq(scenario.shape)],
-                         drop=["run_dir", "created_utc", "wallclock_s"])
+                         drop=VOLATILE)
     pd.testing.assert_frame_equal(mine, theirs)
 
 
@@ -350,10 +355,30 @@ def test_whole_tiny_campaign_on_dask_matches_the_local_pool(killed_and_resumed, 
     fresh = run_campaign(tiny_grid(), out=tmp_path / "out", store=tmp_path / "runs",
                          executor=DaskExecutor(dask_cluster.scheduler_address), progress=False)
     assert fresh.n_computed == 4
-    drop = ["run_dir", "created_utc", "wallclock_s"]
+    drop = VOLATILE
     pd.testing.assert_frame_equal(_comparable(fresh.runs, drop=drop),
                                   _comparable(local.runs, drop=drop))
     for s in tiny_grid():
         a = FlumeRunResult(run_path(s, RunStore(store)))
         b = FlumeRunResult(run_path(s, RunStore(tmp_path / "runs")))
         np.testing.assert_array_equal(a.forces_all.to_numpy(), b.forces_all.to_numpy())
+
+
+def test_timing_splits_the_workers_seconds_into_settling_release_postprocessing_and_idle(
+        tmp_path):
+    import json
+
+    from liggghts_flume.campaign.execute import write_timing
+
+    runs = _synthetic_runs().head(4).copy()
+    runs["created_utc"] = ["2026-01-01T00:00:00+00:00"] * 3 + ["2025-12-31T00:00:00+00:00"]
+    runs["wallclock_s"] = [60.0, 40.0, 45.0, 99.0]          # the last was reused: not counted
+    runs["settle_wallclock_s"] = [15.0, 0.0, 0.0, 12.0]
+    path = write_timing(tmp_path, runs, started_utc="2026-01-01T00:00:00+00:00", workers=2,
+                        setup_s=2.0, runs_s=80.0, results_s=5.0, n_computed=3,
+                        postprocess_s=3.5)
+    t = json.loads(path.read_text())
+    assert t["wallclock_s"] == 87.0 and t["serial_s"] == {"setup": 2.0, "results": 5.0}
+    assert t["settled_states_made"] == 1 and t["computed"] == 3 and t["runs"] == 4
+    assert t["worker_s"] == {"settling": 15.0, "release": 130.0, "postprocess": 3.5,
+                             "idle": 2 * 80.0 - 145.0 - 3.5}

@@ -58,7 +58,8 @@ quench_time_s = 0.05
 """
 CAMPAIGN = ["campaign", "--small", "--seeds", "1", "--no-figures"]
 N_RUNS = 4
-VOLATILE = ["run_dir", "created_utc", "wallclock_s"]   # where and when, not what
+# where, when and how long, not what
+VOLATILE = ["run_dir", "created_utc", "wallclock_s", "settle_wallclock_s"]
 
 
 def _free_port() -> int:

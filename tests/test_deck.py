@@ -12,20 +12,47 @@ from liggghts_flume.experiments.flume import write_flume_inputs
 from .flume_cases import reduced_scenario
 
 
-def test_stored_small_deck_is_unchanged(tmp_path):
-    """The deck of the reduced case, compared with tests/data/reduced_flume.in.
+@pytest.mark.parametrize("deck_file, stored_name", [("in.liggghts", "reduced_flume.in"),
+                                                    ("settle.in", "reduced_flume_settle.in")])
+def test_stored_small_deck_is_unchanged(tmp_path, deck_file, stored_name):
+    """The release and settle decks of the reduced case, compared with tests/data/.
 
-    After an intended change: UPDATE_DECKS=1 pytest tests/test_flume_run.py -k stored
+    After an intended change: UPDATE_DECKS=1 pytest tests/test_deck.py -k stored
     """
     from liggghts_flume.contact import ContactModel
 
     # Table 6 explicitly, so a new calibration does not change the stored deck
     write_flume_inputs(reduced_scenario(contact=ContactModel()), tmp_path)
-    deck = (tmp_path / "in.liggghts").read_text()
-    stored = Path(__file__).parent / "data" / "reduced_flume.in"
+    deck = (tmp_path / deck_file).read_text()
+    stored = Path(__file__).parent / "data" / stored_name
     if os.environ.get("UPDATE_DECKS"):
         stored.write_text(deck)
     assert deck == stored.read_text()
+
+
+def test_the_settle_deck_is_the_same_at_every_wall_offset(tmp_path):
+    """Settle once, release many: the settle deck and every file it reads do not depend on
+    the wall offset (so the four offsets share one settled state), and it declares only the
+    release box's parts (a downstream mesh in the restart would override the release's STL)."""
+    import dataclasses
+
+    from liggghts_flume.experiments.settle import settle_params
+
+    keys, base = [], reduced_scenario()
+    for k, x in enumerate((0.0, 0.25, 0.4)):
+        s = base.replace(flume=dataclasses.replace(base.flume, wall_offset_m=x))
+        write_flume_inputs(s, tmp_path / str(k))
+        keys.append(settle_params(tmp_path / str(k), "LIGGGHTS-PUBLIC 3.8.0"))
+    assert keys[0] == keys[1] == keys[2]
+    settle = (tmp_path / "0" / "settle.in").read_text()
+    meshes = [ln.split()[1] for ln in settle.splitlines() if "mesh/surface" in ln]
+    assert meshes == ["bed", "sheet", "sidewalls", "box", "door"]
+    assert "write_restart   settled.restart" in settle
+    release = (tmp_path / "0" / "in.liggghts").read_text()
+    assert "read_restart    ${settled_restart}" in release and "insert/pack" not in release
+    other = base.replace(seed=4)
+    write_flume_inputs(other, tmp_path / "seed4")
+    assert settle_params(tmp_path / "seed4", "LIGGGHTS-PUBLIC 3.8.0") != keys[0]
 
 
 def test_seeds_are_distinct_primes_above_10000():
@@ -57,8 +84,10 @@ def test_deck_carries_the_contact_parameters(tmp_path):
 def test_spheres_deck_uses_plain_spheres(tmp_path):
     facts = write_flume_inputs(reduced_scenario(shape="spheres"), tmp_path)
     deck = (tmp_path / "in.liggghts").read_text()
-    assert "particletemplate/sphere" in deck and "fix             integrate all nve/sphere" in deck
-    assert "multisphere" not in deck.replace("ke/multisphere", "")
+    settle = (tmp_path / "settle.in").read_text()
+    assert "particletemplate/sphere" in settle and "fix             integrate all nve/sphere" in deck
+    for text in (deck, settle):
+        assert "multisphere" not in text.replace("ke/multisphere", "")
     assert facts["n_spheres_expected"] == facts["n_stones_expected"] == 6
 
 
@@ -71,7 +100,7 @@ def test_runout_floor_and_wall_pad_are_materials_of_their_own(tmp_path):
                                                              runout_restitution=0.1)),
                        tmp_path)
     deck = (tmp_path / "in.liggghts").read_text()
-    assert "create_box      4 domain" in deck
+    assert "create_box      4 domain" in (tmp_path / "settle.in").read_text()
     lines = {ln.split()[1]: ln.split() for ln in deck.splitlines() if ln.startswith("fix")}
     mesh_type = {ln.split()[1]: ln.split()[ln.split().index("type") + 1]
                  for ln in deck.splitlines() if "mesh/surface" in ln}

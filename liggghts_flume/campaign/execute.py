@@ -37,7 +37,7 @@ from ..errors import CampaignFailed, FlumeInputError, Interrupted, StonesLost, c
 from ..pool import LocalPool, Outcome  # noqa: F401  (the one local pool: pool.py)
 from ..runstore import RunStore
 from ..scenario import Scenario
-from .grid import scenario_keys
+from .grid import scenario_keys, spread_settle_groups
 from .results import runs_table, write_csv_atomic, write_results
 
 
@@ -58,14 +58,22 @@ def flume_run_key(scenario: Scenario) -> dict:
     return run_key(scenario)
 
 
-def run_task(scenario: Scenario, store_root: str | RunStore, profile=None, pad=None) -> dict:
+POSTPROCESS_KEY = "_postprocess_s"      # a timed task's seconds for its row (not in runs.csv)
+
+
+def run_task(scenario: Scenario, store_root: str | RunStore, profile=None, pad=None,
+             timed: bool = False) -> dict:
     """Run (or reuse, or retry finer: :func:`run_or_retry`) one flume run; return its
     runs.csv row.  The one task of every executor.  ``store_root``: a path, or a RunStore
-    (which carries ``verify``)."""
+    (which carries ``verify``).  ``timed``: the row also carries ``POSTPROCESS_KEY``, the
+    seconds spent reading and sensing the run."""
     from .results import run_row
 
     store = store_root if isinstance(store_root, RunStore) else RunStore(store_root)
-    return run_row(run_or_retry(scenario, store, profile), pad)
+    path = run_or_retry(scenario, store, profile)
+    start = time.monotonic()
+    row = run_row(path, pad)
+    return dict(row, **{POSTPROCESS_KEY: time.monotonic() - start}) if timed else row
 
 
 class DaskExecutor:
@@ -153,6 +161,34 @@ def check_scheduler(address, timeout_s: float = 5.0, name: str = "scheduler") ->
     return address
 
 
+def write_timing(out: Path, runs: pd.DataFrame, *, started_utc: str, workers: int,
+                 setup_s: float, runs_s: float, results_s: float, n_computed: int,
+                 postprocess_s: float) -> Path:
+    """timing.json: where this campaign's wall-clock went.  The serial parts (finding the
+    finished runs before the first task; tables and figures after the last) in seconds; the
+    workers' seconds split into settling, release (LIGGGHTS of the runs computed now),
+    post-processing (each task's runs.csv row) and idle (workers x the runs phase, minus the
+    rest).  Reused runs cost only their post-processing."""
+    from ..atomic import write_json
+
+    new = runs[runs["created_utc"] >= started_utc]
+    settle = float(new["settle_wallclock_s"].fillna(0.0).sum())
+    liggghts = float(new["wallclock_s"].sum())
+    post = float(postprocess_s)
+    busy = liggghts + post
+    timing = {
+        "started_utc": started_utc, "workers": workers, "runs": int(len(runs)),
+        "computed": int(n_computed), "settled_states_made": int((new["settle_wallclock_s"] > 0).sum()),
+        "wallclock_s": round(setup_s + runs_s + results_s, 3),
+        "serial_s": {"setup": round(setup_s, 3), "results": round(results_s, 3)},
+        "runs_phase_s": round(runs_s, 3),
+        "worker_s": {"settling": round(settle, 3), "release": round(liggghts - settle, 3),
+                     "postprocess": round(post, 3),
+                     "idle": round(max(0.0, workers * runs_s - busy), 3)},
+    }
+    return write_json(timing, Path(out) / "timing.json", indent=1)
+
+
 @dataclass
 class CampaignResult:
     runs: pd.DataFrame
@@ -193,12 +229,13 @@ def run_campaign(scenarios: Sequence[Scenario], *, out: Path | str = "results/ca
     store = store if isinstance(store, RunStore) else RunStore(store)
     store_root = str(Path(store.root).resolve())
     executor = executor or LocalPool()
+    scenarios = [scenarios[i] for i in spread_settle_groups(scenarios)]
     keys = [scenario_keys(s) for s in scenarios]
     if len({tuple(k.values()) for k in keys}) != len(keys):
         raise FlumeInputError("scenarios", "...", "distinct (cluster, angle, offset, shape, seed)")
+    start = time.monotonic()
     already = sum(finished_run(s, store) is not None for s in scenarios)
     started_utc = datetime.now(timezone.utc).isoformat(timespec="seconds")
-    start = time.monotonic()
     workers = executor.workers
 
     bar = None
@@ -208,8 +245,10 @@ def run_campaign(scenarios: Sequence[Scenario], *, out: Path | str = "results/ca
         bar = progress_bar(len(scenarios), f"campaign ({already} finished before)", "runs",
                            "{desc}: {n}/{total} runs |{bar}| [{elapsed}{postfix}]",
                            fmt_n=lambda v: f"{v:.0f}")
-    rows, failures, n_computed = [], [], 0
-    calls = [(s, RunStore(store_root, verify=store.verify), profile, pad) for s in scenarios]
+    rows, failures, n_computed, postprocess_s = [], [], 0, 0.0
+    calls = [(s, RunStore(store_root, verify=store.verify), profile, pad, True)
+             for s in scenarios]
+    setup_s = time.monotonic() - start
     outcomes = executor.map_unordered(run_task, calls)
     try:
         for i, row, err in outcomes:
@@ -218,6 +257,7 @@ def run_campaign(scenarios: Sequence[Scenario], *, out: Path | str = "results/ca
                     raise err
                 failures.append((keys[i], err))
             else:
+                postprocess_s += row.pop(POSTPROCESS_KEY, 0.0)
                 row = dict(row, run_dir=_display_path(row["run_dir"]))
                 rows.append(row)
                 n_computed += row["created_utc"] >= started_utc
@@ -241,12 +281,19 @@ def run_campaign(scenarios: Sequence[Scenario], *, out: Path | str = "results/ca
             close()                   # stops the pool now, not when the traceback is freed
         if bar is not None:
             bar.close()
+    runs_end = time.monotonic()
     runs = runs_table(rows)
     failed = [failure_record(k, e) for k, e in failures]
     paths = (write_results(runs, out, grid_name=grid_name, failed=failed, extra=extra_metrics)
              if rows else {})
+    end = time.monotonic()
+    if rows:
+        paths["timing"] = write_timing(out, runs, started_utc=started_utc, workers=workers,
+                                       setup_s=setup_s, runs_s=runs_end - start - setup_s,
+                                       results_s=end - runs_end, n_computed=n_computed,
+                                       postprocess_s=postprocess_s)
     result = CampaignResult(runs, paths, n_reused=len(rows) - n_computed, n_computed=n_computed,
-                            wallclock_s=time.monotonic() - start, failures=failures)
+                            wallclock_s=end - start, failures=failures)
     if failures:
         raise CampaignFailed(failures, out)
     return result

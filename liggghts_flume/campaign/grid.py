@@ -69,3 +69,24 @@ def scenario_keys(s: Scenario) -> dict:
     return {"cluster": s.cluster, "angle_deg": float(s.flume.slope_angle_deg),
             "offset_m": round(float(s.flume.wall_offset_m), 4), "shape": s.shape,
             "seed": int(s.seed)}
+
+
+def settle_group(s: Scenario) -> str:
+    """Scenarios with the same group settle the same packing (the settling never sees the wall:
+    experiments/settle.py); the group is the Scenario with its wall offset set to 0."""
+    from ..runstore import canonical_json
+
+    at_toe = s.replace(flume=dataclasses.replace(s.flume, wall_offset_m=0.0))
+    return canonical_json(at_toe.to_params())
+
+
+def spread_settle_groups(scenarios: Sequence[Scenario]) -> list[int]:
+    """An order of ``scenarios`` (indices) in which the first member of every settle group
+    comes before any second member, and so on: workers that start together settle different
+    states, and a later offset finds its state already stored instead of waiting for it."""
+    rank, seen = [], {}
+    for s in scenarios:
+        g = settle_group(s)
+        rank.append(seen.get(g, 0))
+        seen[g] = rank[-1] + 1
+    return sorted(range(len(scenarios)), key=lambda i: (rank[i], i))

@@ -32,7 +32,10 @@ RUN_COLUMNS = list(KEYS) + [
     "wall_force_N", "wall_raw_peak_N", "base_toe_force_N", "base_toe_raw_peak_N",
     "base_wall_force_N", "base_wall_raw_peak_N", "wall_impulse_Ns", "first_arrival_s",
     "wall_peak_time_s", *[f"{m}_fraction" for m in MODES], "travel_samples",
-    "n_stones_inserted", "n_stones_lost", "simulated_time_s", "wallclock_s", "contact_source",
+    "n_stones_inserted", "n_stones_lost", "simulated_time_s", "wallclock_s",
+    # the part of wallclock_s this run spent settling its stones (0: it released from a
+    # settled state another run had stored), and that state's store entry
+    "settle_wallclock_s", "settled_from", "contact_source",
     "timestep_safety", "created_utc", "run_dir"]
 SUMMARY_COLUMNS = CELL + ["sim_mean_N", "sim_sd_N", "n_seeds", "measured_mean_N",
                           "measured_sd_N", "z", "log_ratio"]
@@ -87,6 +90,8 @@ def run_row(run_dir: Path | str, pad=None) -> dict:
     row.update(run_travel_modes(result))
     row.update(n_stones_inserted=m["n_stones_inserted"], n_stones_lost=m["n_stones_lost"],
                simulated_time_s=m["end_time_s"], wallclock_s=m["wallclock_s"],
+               settle_wallclock_s=m.get("settle_wallclock_s_in_this_run", float("nan")),
+               settled_from=m.get("settled_from", ""),
                contact_source=m["parameters"]["contact"]["source"],
                timestep_safety=float(m["parameters"]["contact"]["timestep_safety"]),
                created_utc=m["created_utc"], run_dir=str(Path(run_dir)))

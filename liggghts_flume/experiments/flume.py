@@ -20,6 +20,7 @@ from ..rocks import build_cluster, cluster_spec
 from ..runner import Profile, execute
 from ..runstore import RunRecord, RunStore
 from ..scenario import Scenario
+from . import settle as _settle
 from .template import run_experiment
 
 DOOR_OPEN_ANGLE_RAD = math.pi / 2    # swung flat against the (outside of the) sidewall
@@ -38,6 +39,9 @@ FORCE_NOT_RECORDED = frozenset({"sheet"})
 # Mesh materials (atom types 2, 3, 4): the chute and its walls, the run-out floor with its
 # landing pads, the wall pad.  With ContactModel's defaults all three have the flume's values.
 SURFACES = ("flume", "runout", "wall_pad")
+# The parts a settling stone can touch: the settle deck declares only these, so its settled
+# state is the same at every wall offset (experiments/settle.py).
+RELEASE_BOX_PARTS = ("bed", "sheet", "sidewalls", "box", "door")
 
 
 def surface_of(part: str) -> str:
@@ -127,6 +131,7 @@ def write_flume_inputs(scenario: Scenario, run_dir: Path) -> dict:
 
     context = dict(
         title=scenario.label,
+        restart=_settle.RESTART,
         domain=[fmt(v) for v in flume.domain_bounds(margin_m=0.15)],
         # neighbour skin 0.25 r_min, at least 2 mm.  4 mm (r_min 7.3 mm in C2) took 0.86 of the
         # time on the bed benchmark and 0.97 on the default run (farm-bench, 3 pairs, 2026-12-15)
@@ -166,6 +171,15 @@ def write_flume_inputs(scenario: Scenario, run_dir: Path) -> dict:
         files=FILES,
     )
     (run_dir / "in.liggghts").write_text(render("flume.in.j2", **context))
+    # the settling: the release box's parts only, and a title without the wall offset
+    box = [m for m in meshes if m["id"] in RELEASE_BOX_PARTS]
+    f = scenario.flume
+    settle_title = (f"{scenario.cluster} {scenario.shape} {f.slope_angle_deg:g} deg "
+                    f"seed {scenario.seed}")
+    (run_dir / _settle.SETTLE_DECK).write_text(
+        render("flume-settle.in.j2", **{**context, "title": settle_title, "meshes": box}))
+    reads = [m["file"] for m in box] + [context["release_region"]]
+    reads += [t["file"] for t in t_ctx if "file" in t]
 
     parts = {"meshes": []}
     meshes_by_name = flume.parts()
@@ -185,6 +199,9 @@ def write_flume_inputs(scenario: Scenario, run_dir: Path) -> dict:
     (run_dir / "stones.csv").write_text(cluster.templates_table().to_csv(index=False))
 
     n_spheres = sum(t.count * t.n_spheres for t in templates)
+    (run_dir / _settle.SETTLE_FACTS).write_text(json.dumps(
+        {"reads": reads, "n_spheres_expected": int(n_spheres),
+         "n_stones_expected": int(sum(t.count for t in templates))}, indent=1))
     return {"timestep_s": dt, "timestep_safety": contact.timestep_safety,
             "n_stones_expected": int(sum(t.count for t in templates)),
             "n_spheres_expected": int(n_spheres),
@@ -218,11 +235,11 @@ def check_flume_outputs(run_dir: Path, facts: dict, screen: str) -> dict:
     door = [float(v) for v in marks["FLUME_DOOR"].split("=")[1].split()]
     end_t = float(re.search(r"t_s=([-\d.eE+]+)", marks["FLUME_END"]).group(1))
     release_step = int(re.search(r"release_step=(\d+)", marks["FLUME_END"]).group(1))
+    settled = _settle.read_settled_from(run_dir)
     return {"n_spheres_inserted": inserted, "n_spheres_final": final,
             "n_stones_inserted": facts["n_stones_expected"], "n_stones_lost": 0,
             "door_reference_point_final": door, "end_time_s": end_t,
-            "release_step": release_step,
-            "settled": marks.get("FLUME_SETTLED", "")}
+            "release_step": release_step, **settled}
 
 
 def run_flume(scenario: Scenario, *, store: RunStore | None = None,
@@ -241,7 +258,8 @@ def run_flume(scenario: Scenario, *, store: RunStore | None = None,
 def run_key(scenario: Scenario) -> dict:
     """What a flume run's directory is named by: the Scenario and the digest of the deck
     templates and input-writing code (deck.templates_digest("flume"))."""
-    return {"experiment": "flume", "deck_templates": templates_digest("flume"), **scenario.to_params()}
+    return {"experiment": "flume", "deck_templates": templates_digest("flume"),
+            "release": _settle.RELEASE_MODE, **scenario.to_params()}
 
 
 class FlumeTemplate:
@@ -257,11 +275,20 @@ class FlumeTemplate:
 
     def execute(self, scenario: Scenario, directory: Path, profile: Profile,
                 progress: bool) -> str:
+        # settle (or find the settled state in the store), then release from it.  The run is
+        # made in a temporary directory inside its store (RunStore.run), so the settled state
+        # is the store's entry beside it.
         c = scenario.control
+        settled, spent_s = _settle.ensure_settled(
+            directory, RunStore(directory.parent), profile, timeout_s=c.timeout_s,
+            progress_s=c.settle_time_s if progress else None,
+            description=scenario.label + " (settling)")
+        _settle.record_settled_from(directory, settled, spent_s)
         return execute(directory, "in.liggghts", profile=profile, timeout_s=c.timeout_s,
-                       progress_total_s=(c.settle_time_s + c.max_time_s) if progress else None,
-                       time_columns={"v_t_settle": 0.0, "v_t_release": c.settle_time_s},
-                       description=scenario.label + " (settle, then release)")
+                       progress_total_s=c.max_time_s if progress else None,
+                       time_columns={"v_t_release": 0.0},
+                       variables=_settle.release_variables(settled, directory),
+                       description=scenario.label + " (release)")
 
     def read_results(self, scenario: Scenario, directory: Path, facts: dict,
                      screen: str) -> dict:
