@@ -9,7 +9,7 @@ STAMP   := $(VENV)/.installed
 SUDO    := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 APT     := DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get
 
-.PHONY: recalibrate install system-deps demo worked-example test test-package test-diagnosis test-slow meshes calibrate bench campaign campaign-small campaign-extended diagnose diagnose-rerun diagnose-round1 diagnose-small clean distclean
+.PHONY: recalibrate install system-deps demo worked-example test test-package test-diagnosis test-slow meshes calibrate bench bench-campaign campaign campaign-small campaign-extended diagnose diagnose-rerun diagnose-round1 diagnose-small clean distclean
 
 ## system-deps: LIGGGHTS (Debian's liggghts) and the GL/EGL libraries off-screen pyvista needs
 system-deps:
@@ -117,6 +117,12 @@ campaign-small: install
 ## bench: benchmarks/ -> benchmarks/results.json and results.md
 bench: install
 	$(PY) benchmarks/run.py
+
+## bench-campaign: the paper's 144 runs from an empty run store and packing cache, timed start
+##                 to finish (~45 min on 2 cores) -> benchmarks/results.json campaign_wallclock_s,
+##                 per-stage split and scaling table in benchmarks/campaign.md and results.md
+bench-campaign: install
+	$(PY) benchmarks/campaign.py
 
 clean:
 	rm -rf runs/.tmp-* .pytest_cache

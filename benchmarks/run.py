@@ -352,6 +352,10 @@ def write_markdown(res: dict, path: Path) -> None:
         lines.append(f"Projected 144-run campaign on this machine, 2 workers: "
                      f"{res['campaign_projection_h']:.1f} h (from the campaign's own run times; "
                      f"{res.get('campaign_projection_simple_h', float('nan')):.1f} h as 144 default-like runs).")
+    if "campaign_wallclock_s" in res:
+        from campaign import stage_lines      # benchmarks/campaign.py, beside this file
+        lines += ["", "## The paper's campaign (`benchmarks/campaign.py`, details in campaign.md)",
+                  ""] + stage_lines(res)
     lines += ["", "Raw numbers: `benchmarks/results.json`."]
     path.write_text("\n".join(lines) + "\n")
 
@@ -369,8 +373,11 @@ def main(argv=None) -> int:
     only = set(a.only or ["default", "deck", "workers", "bed", "scaling", "timestep"])
     results_path = out / "results.json"
     res: dict = {}
-    if a.only and results_path.exists() and not a.quick:
-        res = json.loads(results_path.read_text())   # --only re-measures some, keeps the rest
+    if results_path.exists() and not a.quick:
+        kept = json.loads(results_path.read_text())
+        # --only re-measures some and keeps the rest; a full run keeps the measured campaign
+        # (benchmarks/campaign.py: 45 minutes of its own, not re-run by make bench)
+        res = kept if a.only else {k: v for k, v in kept.items() if k.startswith("campaign")}
     res.update({"machine": machine(), "quick": a.quick})
     base = quick_scenario() if a.quick else Scenario(control=short_control(0.3, 0.7))
     reps = 1 if a.quick else 3
@@ -403,7 +410,8 @@ def main(argv=None) -> int:
         sf = [30.0, 10.0] if a.quick else [30.0, 20.0, 10.0, 8.0, 6.0, 5.0]
         res.update(bench_timestep_margin(base, work, sf))
         save()
-    if "default_run_wallclock_s" in res and "two_worker_speedup" in res:
+    if ("default_run_wallclock_s" in res and "two_worker_speedup" in res
+            and "campaign_wallclock_s" not in res):     # a projection only until it is measured
         res.update(campaign_projection(res["default_run_wallclock_s"], res["two_worker_speedup"]))
     save()
     write_markdown(res, out / "results.md")

@@ -62,6 +62,29 @@ def test_paper_grid_is_144_distinct_runs_with_the_default_contact():
     assert len({s.to_params().__repr__() for s in g}) == 144
 
 
+def test_campaign_order_settles_each_group_first_and_ends_on_the_cheapest_runs():
+    from liggghts_flume.campaign.grid import relative_cost, settle_group, spread_settle_groups
+
+    scenarios = paper_grid()
+    order = spread_settle_groups(scenarios)
+    assert sorted(order) == list(range(144))
+    # the k-th offset of every settle group starts before any group's (k+1)-th
+    seen, ranks = {}, []
+    for i in order:
+        g = settle_group(scenarios[i])
+        ranks.append(seen.get(g, 0))
+        seen[g] = ranks[-1] + 1
+    assert ranks == sorted(ranks) and len(seen) == 36 and set(seen.values()) == {4}
+    # longest first within a rank: C2 clumps open it, C1 spheres close it
+    costs = [relative_cost(scenarios[i]) for i in order]
+    for r in range(4):
+        block = [c for c, k in zip(costs, ranks) if k == r]
+        assert block == sorted(block, reverse=True)
+    first, last = scenarios[order[0]], scenarios[order[-1]]
+    assert (first.cluster, first.shape) == ("C2", "clumps")
+    assert (last.cluster, last.shape) == ("C1", "spheres")
+
+
 def test_small_grid_is_a_subset_of_the_paper_grid():
     small = small_grid()
     assert len(small) == 8

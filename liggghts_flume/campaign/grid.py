@@ -80,13 +80,27 @@ def settle_group(s: Scenario) -> str:
     return canonical_json(at_toe.to_params())
 
 
+def relative_cost(s: Scenario) -> float:
+    """A run's expected LIGGGHTS cost, up to a factor: (stones)^0.79 x (spheres a stone)^0.37,
+    the cost per step measured over 53-400 stones and 1-24 spheres a clump
+    (docs/performance.md).  Only the order matters (spread_settle_groups)."""
+    from ..rocks.spec import cluster_spec
+
+    n = s.n_stones or cluster_spec(s.cluster).n_stones
+    spheres = s.spheres_per_clump if s.shape == "clumps" else 1
+    return n ** 0.79 * spheres ** 0.37
+
+
 def spread_settle_groups(scenarios: Sequence[Scenario]) -> list[int]:
     """An order of ``scenarios`` (indices) in which the first member of every settle group
     comes before any second member, and so on: workers that start together settle different
-    states, and a later offset finds its state already stored instead of waiting for it."""
+    states, and a later offset finds its state already stored instead of waiting for it.
+    Within a rank the costlier runs go first (longest first), so that the campaign's last runs
+    are short ones and the workers finish close together."""
     rank, seen = [], {}
     for s in scenarios:
         g = settle_group(s)
         rank.append(seen.get(g, 0))
         seen[g] = rank[-1] + 1
-    return sorted(range(len(scenarios)), key=lambda i: (rank[i], i))
+    cost = [relative_cost(s) for s in scenarios]
+    return sorted(range(len(scenarios)), key=lambda i: (rank[i], -cost[i], i))
