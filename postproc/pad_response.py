@@ -88,8 +88,9 @@ class PadSignal:
                  cell_area_m2):
         t, f = check_series(t_bin_end_s, normal_force_bin_N)
         dt = np.diff(t)
-        self.bin_s = float(np.median(dt))
-        # LIGGGHTS prints the time with 6 digits: bins jitter by that rounding, no more
+        # the mean spacing, not the median: times rounded to a few digits (LIGGGHTS prints 6)
+        # jitter between two printed widths, and the median takes whichever is more common
+        self.bin_s = float((t[-1] - t[0]) / (t.size - 1)) if t.size > 1 else float("nan")
         if np.max(np.abs(dt - self.bin_s)) > 0.25 * self.bin_s:
             raise FlumeInputError("force series times", "unevenly spaced",
                                   "bins of one width (fix ave/time)")

@@ -82,8 +82,17 @@ class FlumeRunResult:
         """Box-car averaged force on each part (N, on the part), columns <part>_1..3, over
         the whole release, the final damped phase (deposit brought to rest) included."""
         df = read_ave_time(self.path / "forces.txt")
-        # t_release is sampled at the end of each averaging interval
-        return df.rename(columns={"t_release": "t_s"})
+        # t_release is averaged like the forces: the mean time of each interval's n steps.
+        # LIGGGHTS prints it with 6 significant digits, past t = 1 s in steps of 1e-5 s
+        # against bins of ~5.4e-5 s: the printed bin widths were 5 or 6e-5 s, their median
+        # the one that made up most of the record, and a pad's frame period and window,
+        # counted in bins, moved by up to 8 % with the run's length.  The step is exact.
+        df = df.rename(columns={"t_release": "t_s"})
+        if "TimeStep" in df.columns and "release_step" in self.manifest and len(df) > 1:
+            steps = df["TimeStep"].to_numpy()
+            n = float(np.median(np.diff(steps)))
+            df["t_s"] = (steps - self.manifest["release_step"] - (n - 1) / 2) * self.dt_s
+        return df
 
     @cached_property
     def forces(self) -> pd.DataFrame:

@@ -131,3 +131,17 @@ def test_a_reduced_run_is_not_printed_beside_the_full_clusters_lab_value(finishe
     assert line.startswith("impact force on the wall (sensed): ")
     assert "a reduced cluster of 6 stones: no lab value to compare" in line
     assert "measured" not in line
+
+
+def test_force_series_times_come_from_the_steps_not_the_printed_digits(finished):
+    """forces.txt prints t with 6 significant digits; the series' times are the step's, the
+    mean time of each box-car interval, within that rounding of the printed ones."""
+    _, _, _, result = finished
+    from postproc.readers import read_ave_time
+
+    t = result.forces_all["t_s"].to_numpy()
+    printed = read_ave_time(result.path / "forces.txt")["t_release"].to_numpy()
+    widths = np.diff(t)
+    assert np.allclose(widths, widths[0], rtol=1e-9, atol=0)
+    assert widths[0] == pytest.approx(round(widths[0] / result.dt_s) * result.dt_s, rel=1e-9)
+    assert np.all(np.abs(t - printed) <= 5e-6 * np.maximum(np.abs(printed), 1e-3))

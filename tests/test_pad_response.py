@@ -87,3 +87,21 @@ def test_uneven_bins_and_mismatched_snapshots_are_refused():
     t = np.arange(1, 11) * BIN
     with pytest.raises(FlumeInputError, match="snapshot_cells_N"):
         PadSignal(t, np.ones(10), t[:3], np.ones((2, 2)), np.ones(2))
+
+
+def test_times_printed_to_six_digits_read_as_the_exact_bins():
+    # LIGGGHTS prints t with 6 significant digits: past 1 s the 5.30e-5 s bins print as 5e-5
+    # or 6e-5 s, and on a record that runs to 4 s most print as 5e-5.  The median was then
+    # 6 % short, and so were the frame period and window counted in bins: three campaign
+    # runs that ran to 4 s read 3-5 % off their shorter reruns, bin for bin the same flow.
+    bin_s = 5.2998e-5
+    t = (np.arange(75470) + 1) * bin_s                     # 0 to 4.0 s
+    printed = np.array([float(f"{x:.6g}") for x in t])
+    f = _pulse(width_bins=40, at=40000, n=t.size)          # a 2.1 ms pulse at t = 2.12 s
+    snaps = np.ones((t[::10].size, 1))
+    exact = PadSignal(t, f, t[::10], snaps, np.full(1, 1e-3))
+    rounded = PadSignal(printed, f, printed[::10], snaps, np.full(1, 1e-3))
+    assert np.median(np.diff(printed)) < 0.95 * bin_s      # what the median gave
+    assert rounded.bin_s == pytest.approx(bin_s, rel=1e-6)
+    model = PadModel(frame="integrate", rate_hz=100.0, window_s=0.01)
+    assert rounded.expected_peak(model) == pytest.approx(exact.expected_peak(model), rel=1e-6)
