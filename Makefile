@@ -11,10 +11,12 @@ APT     := DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get
 
 .PHONY: recalibrate install system-deps demo worked-example test test-package test-diagnosis test-slow meshes calibrate bench bench-campaign campaign campaign-small campaign-extended diagnose diagnose-rerun diagnose-round1 diagnose-small clean distclean
 
-## system-deps: LIGGGHTS (Debian's liggghts) and the GL/EGL libraries off-screen pyvista needs
+## system-deps: LIGGGHTS (Debian's liggghts) and the GL/EGL libraries off-screen pyvista needs;
+##              liggghts recommends paraview, whose pvpython renders need xvfb: it comes with
+##              liggghts in the same apt call (or alone where pvpython is there without it)
 system-deps:
 	@missing=""; \
-	command -v liggghts >/dev/null 2>&1 || missing="$$missing liggghts"; \
+	command -v liggghts >/dev/null 2>&1 || missing="$$missing liggghts xvfb"; \
 	ldconfig -p | grep -q 'libEGL.so.1' || missing="$$missing libegl1"; \
 	ldconfig -p | grep -q 'libGL.so.1' || missing="$$missing libgl1"; \
 	ldconfig -p | grep -q 'libXrender.so.1' || missing="$$missing libxrender1"; \
