@@ -82,15 +82,16 @@ def schedule(tasks: pd.DataFrame, workers: int, post_s: float) -> float:
     return end
 
 
-def spread(tasks: pd.DataFrame) -> pd.DataFrame:
+def spread(tasks: pd.DataFrame, longest_first: bool = True) -> pd.DataFrame:
     """The campaign's order (campaign.grid.spread_settle_groups): every group's first run,
-    then every group's second, ...; within a rank the costlier runs first."""
+    then every group's second, ...; within a rank the costlier runs first (or, with
+    ``longest_first=False``, the grid's order, as before 2026-12-21)."""
     from liggghts_flume.campaign.grid import cell_scenario, relative_cost
     from liggghts_flume.scenario import Scenario
 
     base = Scenario()
     cost = [relative_cost(cell_scenario(base, r.cluster, r.angle_deg, r.offset_m, r.shape, r.seed))
-            for r in tasks.itertuples(index=False)]
+            if longest_first else 0.0 for r in tasks.itertuples(index=False)]
     rank = tasks.groupby("settled_from").cumcount()
     return (tasks.assign(_rank=rank, _cost=[-c for c in cost])
             .sort_values(["_rank", "_cost"], kind="stable").drop(columns=["_rank", "_cost"]))
@@ -190,6 +191,10 @@ def write_markdown(res: dict, path: Path) -> None:
         lines.append(f"| {shape} | {d['runs']} | {d['release_s'][1]:.1f} [{d['release_s'][0]:.1f}, "
                      f"{d['release_s'][2]:.1f}] | {d['settle_s'][1]:.1f} [{d['settle_s'][0]:.1f}, "
                      f"{d['settle_s'][2]:.1f}] |")
+    if "order_lever_s" in c:
+        o = c["order_lever_s"]
+        lines += ["", "The order lever, from these measured tasks on the campaign's workers (list "
+                      "schedule): " + "; ".join(f"{k} {v:.0f} s" for k, v in o.items()) + "."]
     lines += ["", "## Scaling on paper", "",
               "A list schedule of the measured tasks (the campaign's order; a run waits for its "
               "settled state if another worker is making it) plus the measured serial part, "
@@ -229,12 +234,18 @@ def summarize(out: Path, wallclock_s: float, store: Path | None) -> dict:
                             "release_s": [float(d["release_s"].min()), float(d["release_s"].median()),
                                           float(d["release_s"].max())],
                             "settle_s": [float(s.min()), float(s.median()), float(s.max())]}
+    grid_order = tasks.sort_values(["cluster", "angle_deg", "offset_m", "shape", "seed"],
+                                   key=lambda c: c.map({"spheres": 0, "clumps": 1}) if c.name == "shape" else c)
+    order_s = {label: round(schedule(spread(grid_order, lf), timing["workers"],
+                                     timing["worker_s"]["postprocess"] / max(1, timing["runs"])), 1)
+               for label, lf in (("grid order within a rank", False), ("longest first", True))}
     return {
         "campaign_wallclock_s": round(wallclock_s, 1),
         "campaign": {
             "measured_utc": timing["started_utc"], "timing": timing, "per_shape": per_shape,
             "simulated_s_mean": float(new["simulated_time_s"].mean()),
             "scaling": scaling_table(tasks, timing),
+            "order_lever_s": order_s,     # the workers' span of these tasks in either order
             "io": io_rates(new, store_mb(store, new), tasks),
             "runs_csv_rewrite_s": {str(n): runs_csv_rewrite_s(n) for n in (len(runs), 1440)},
         }}

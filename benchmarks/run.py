@@ -36,6 +36,7 @@ from liggghts_flume.errors import SolverFailed  # noqa: E402
 from liggghts_flume.experiments.flume import run_flume, write_flume_inputs  # noqa: E402
 from liggghts_flume.geometry import Flume  # noqa: E402
 from liggghts_flume.runner import Profile, liggghts_version  # noqa: E402
+from liggghts_flume.rocks.spec import cluster_spec  # noqa: E402
 from liggghts_flume.runstore import RunStore  # noqa: E402
 from liggghts_flume.scenario import RunControl, Scenario  # noqa: E402
 
@@ -157,8 +158,12 @@ def bench_bed(base: Scenario, work: Path, repeats: int) -> dict:
 def bench_scaling(base: Scenario, work: Path, stones: list[int], spheres: list[int]) -> dict:
     out = {"stones": [], "spheres_per_clump": []}
     roomy = replace(base.flume, box_length_m=min(0.8, base.flume.slope_length_m / 2))
+    c1 = cluster_spec(base.cluster)
     for n in stones:
-        s = base.replace(flume=roomy, n_stones=n)
+        # n stones of the cluster's gradation and mean mass (a Scenario's n_stones only
+        # reduces a cluster)
+        spec = replace(c1, name=f"{c1.name}x{n}", n_stones=n, mass_kg=c1.mass_kg * n / c1.n_stones)
+        s = base.replace(flume=roomy, cluster=spec)
         t, d, m = timed_flume(s, work)
         out["stones"].append({"n_stones": n, "spheres": m["n_spheres_expected"], "wall_s": t,
                               "steps": steps_in(m, s), "timestep_s": m["timestep_s"]})
