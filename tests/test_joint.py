@@ -86,15 +86,64 @@ def _data(planted, seed, tmp_path):
     return joint.build(mc, feats, s2_lab=s2)
 
 
+LAB_TESTS, LAB_LOG_SD = 3, 0.3          # _tables' "measured" cells: 3 tests, 0.3 in log
+
+
+def _effects(t, n_cells, planted):
+    """What each planted cause does to the cells' log peaks, the other cause planted too:
+    the RMS change (the window against the 10 ms window, the capacity against 345 kPa),
+    and its spread over the cells about their mean change (the part a uniform offset,
+    such as the clumps' -0.6 in these tables, cannot mimic)."""
+    w, c = planted["sensor_window"], planted["sensor_capacity"]
+    both = np.array([_log_peak(t, i, w, 0.0, c) for i in range(n_cells)])
+    out = {}
+    for name, other in (("sensor_window", [_log_peak(t, i, F.BASE_WINDOW_S, 0.0, c)
+                                           for i in range(n_cells)]),
+                        ("sensor_capacity", [_log_peak(t, i, w, 0.0, 345.0)
+                                             for i in range(n_cells)])):
+        d = both - np.array(other)
+        out[name] = float(np.sqrt(np.mean(d ** 2)))
+        out[name + "_spread"] = float(np.std(d))
+    return out
+
+
+def _detectable_pair(seed):
+    """Planted values drawn from their ranges until each cause moves the cells by at least
+    twice the lab's standard error of a cell mean (SE = 0.3 / 3**0.5 in log) in RMS, and by
+    three SE in its spread about a uniform offset.  A cause the lab's three tests a cell
+    cannot tell from scatter, or from another candidate's uniform shift, is no test of the
+    selection: a short window lowers every cell by much the same amount, as the shape's
+    candidate (clumps, -0.6) does.  With the RMS bar alone 58 of 60 draws passed; the two
+    that failed (seeds 1010 and 1038: window 0.033 and 0.025 s, RMS 0.47 and 0.35, spread
+    0.38 and 0.27) selected the shape and the capacity.  The spread bar was then checked
+    on 60 new seeds (docs/criticism.md).  Some truths (cells of near-equal window
+    sensitivity) admit no such pair: the truth is then drawn again.  Returns the planted
+    values, their effects and the data seed (the truth's, for _data)."""
+    rng = random.Random(seed)
+    cells = _cells()
+    se = LAB_LOG_SD / math.sqrt(LAB_TESTS)
+    bar = {"sensor_window": 2 * se, "sensor_capacity": 2 * se,
+           "sensor_window_spread": 3 * se, "sensor_capacity_spread": 3 * se}
+    for attempt in range(100):
+        data_seed = seed * 100 + attempt
+        t = _truth(np.random.default_rng(data_seed), len(cells))
+        for _ in range(20):
+            # a longer window lowers the frames below any capacity in this synthetic pad,
+            # and a higher capacity saturates too few cells to be seen
+            planted = {"sensor_window": math.exp(rng.uniform(math.log(0.02), math.log(0.15))),
+                       "sensor_capacity": math.exp(rng.uniform(math.log(8.0), math.log(25.0)))}
+            effects = _effects(t, len(cells), planted)
+            if all(effects[k] >= b for k, b in bar.items()):
+                return planted, effects, data_seed
+    raise AssertionError(f"seed {seed}: no detectable pair in 2000 draws")
+
+
 def test_a_planted_window_and_capacity_are_both_selected_with_intervals_that_hold_them(tmp_path):
     seed = random.SystemRandom().randrange(10 ** 6)
-    rng = random.Random(seed)
-    # ranges where both effects show: a longer window lowers the frames below any capacity
-    # in this synthetic pad, and a higher capacity saturates too few cells to be seen
-    planted = {"sensor_window": math.exp(rng.uniform(math.log(0.02), math.log(0.15))),
-               "sensor_capacity": math.exp(rng.uniform(math.log(8.0), math.log(25.0)))}
-    print(f"replay: seed {seed}, planted {planted}")
-    data = _data(planted, seed, tmp_path)
+    planted, effects, data_seed = _detectable_pair(seed)
+    print(f"replay: seed {seed} (data seed {data_seed}), planted {planted}, effects in log "
+          f"{effects}")
+    data = _data(planted, data_seed, tmp_path)
     sel = joint.forward_selection(data, ["sensor_window", "sensor_capacity", "shape"],
                                   seed=seed)
     chosen = {s["cause"]: s for s in sel["selected"]}
