@@ -51,6 +51,14 @@ def check_series(t_bin_end, force_bin) -> tuple[np.ndarray, np.ndarray]:
     return t, f
 
 
+def bin_width_s(t_bin_end) -> float:
+    """The width (s) of a box-car series' bins: the mean spacing of its times, not the median
+    (times rounded to a few digits -- LIGGGHTS prints 6 -- jitter between two printed widths,
+    and the median takes whichever is more common)."""
+    t = np.asarray(t_bin_end, float)
+    return float((t[-1] - t[0]) / (t.size - 1)) if t.size > 1 else float("nan")
+
+
 def first_order_response(force_bin: np.ndarray, bin_s: float, response_time_s: float
                          ) -> np.ndarray:
     """The lagged reading y of a box-car series F: dy/dt = (F - y)/tau, exact for a load
@@ -88,9 +96,7 @@ class PadSignal:
                  cell_area_m2):
         t, f = check_series(t_bin_end_s, normal_force_bin_N)
         dt = np.diff(t)
-        # the mean spacing, not the median: times rounded to a few digits (LIGGGHTS prints 6)
-        # jitter between two printed widths, and the median takes whichever is more common
-        self.bin_s = float((t[-1] - t[0]) / (t.size - 1)) if t.size > 1 else float("nan")
+        self.bin_s = bin_width_s(t)
         if np.max(np.abs(dt - self.bin_s)) > 0.25 * self.bin_s:
             raise FlumeInputError("force series times", "unevenly spaced",
                                   "bins of one width (fix ave/time)")

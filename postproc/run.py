@@ -85,8 +85,9 @@ class FlumeRunResult:
         # t_release is averaged like the forces: the mean time of each interval's n steps.
         # LIGGGHTS prints it with 6 significant digits, past t = 1 s in steps of 1e-5 s
         # against bins of ~5.4e-5 s: the printed bin widths were 5 or 6e-5 s, their median
-        # the one that made up most of the record, and a pad's frame period and window,
-        # counted in bins, moved by up to 8 % with the run's length.  The step is exact.
+        # depended on how much of the record lay past 1 s, and a pad's frame period and
+        # window, counted in bins, moved with the run's length (three campaign runs read 3-5 %
+        # off their shorter reruns of the same flow).  The step is exact.
         df = df.rename(columns={"t_release": "t_s"})
         if "TimeStep" in df.columns and "release_step" in self.manifest and len(df) > 1:
             steps = df["TimeStep"].to_numpy()

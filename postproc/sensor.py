@@ -89,13 +89,13 @@ class TactileSensor:
         at ``snapshot_t``; without it, saturation cannot be applied and is skipped
         (``saturation_applied`` False).
         """
-        from .pad_response import first_order_response
+        from .pad_response import bin_width_s, first_order_response
 
         t_bin_end = np.asarray(t_bin_end, float)
         frame_t = self.frame_times(t_bin_end[-1])
         f = np.asarray(normal_force_bin, float)
         if self.response_time_s > 0 and f.size > 1:
-            f = first_order_response(f, float(np.median(np.diff(t_bin_end))), self.response_time_s)
+            f = first_order_response(f, bin_width_s(t_bin_end), self.response_time_s)
         if self.frame == "scan":
             k = np.clip(np.searchsorted(t_bin_end, frame_t, side="left"), 0, f.size - 1)
             total = f[k]

@@ -82,8 +82,9 @@ def settle_group(s: Scenario) -> str:
 
 def relative_cost(s: Scenario) -> float:
     """A run's expected LIGGGHTS cost, up to a factor: (stones)^0.79 x (spheres a stone)^0.37,
-    the cost per step measured over 53-400 stones and 1-24 spheres a clump
-    (docs/performance.md).  Only the order matters (spread_settle_groups)."""
+    the cost per step measured over 53-400 stones and 1-24 spheres a clump on 2026-12-15
+    (0.63 and 0.52 on 2026-12-21: the same order of the paper's runs, C2 clumps, C1 clumps,
+    C2 spheres, C1 spheres).  Only the order matters (spread_settle_groups)."""
     from ..rocks.spec import cluster_spec
 
     n = s.n_stones or cluster_spec(s.cluster).n_stones

@@ -37,7 +37,9 @@ def moving_average_peak(t_s: np.ndarray, force_N: np.ndarray, window_s: float) -
     """Largest mean of the box-car series over any ``window_s`` (N)."""
     if force_N.size == 0:
         return float("nan")
-    dt = float(np.median(np.diff(t_s))) if t_s.size > 1 else window_s
+    from postproc.pad_response import bin_width_s
+
+    dt = bin_width_s(t_s) if t_s.size > 1 else window_s
     k = max(1, int(round(window_s / dt)))
     c = np.concatenate([[0.0], np.cumsum(force_N)])
     k = min(k, force_N.size)
