@@ -74,13 +74,9 @@ def _features(store, sc, variants=None):
     return F.collect_features([r for _, r in done], cache_dir=f"{store}/.features")
 
 
-def _measured(store, sc, planted, seed, path):
-    """Three tests a cell: runs at new packings with the run cause, read by the planted pad."""
-    pad = dict(frame="integrate", rate_hz=100.0, window_s=0.01, response_time_s=0.0)
-    if "sensor_scan_rate" in planted:
-        pad.update(frame="scan", rate_hz=planted["sensor_scan_rate"])
-    if "sensor_window" in planted:
-        pad.update(window_s=planted["sensor_window"])
+def _synthetic_runs(store, sc, planted, seed):
+    """The three tests a cell's runs (new packings, the planted run causes), per pad:
+    (configuration, test, location, capacity in Pa, PadSignal)."""
     scen, keys = [], []
     for cfg in sc.configurations:
         for k, s in enumerate(sc.synthetic_seeds(seed), 1):
@@ -91,34 +87,80 @@ def _measured(store, sc, planted, seed, path):
             scen.append(x)
             keys.append((cfg, k))
     done = ensure_runs(scen, store_root=store)
-    rng = np.random.default_rng(seed)
-    sd = measured_log_sd()
-    rows = []
+    out = []
     for (cfg, k), (_, run) in zip(keys, done):
         assert not isinstance(run, Exception), run
         r = FlumeRunResult(run)
         for loc, padname in F.LOCATION_PAD.items():
-            if padname not in r.pads:
+            if padname not in r.pads or loc not in sc.locations(cfg[2]):
                 continue
             cap = 345e3 if loc == "wall" else 138e3
-            f = PadSignal.from_run(r, padname).expected_peak(PadModel(capacity_pa=cap, **pad))
-            rows.append((cfg[0], cfg[1], cfg[2], loc, k, f * math.exp(rng.normal(0, sd))))
+            out.append((cfg, k, loc, cap, PadSignal.from_run(r, padname)))
+    return out
+
+
+def _pad(planted) -> dict:
+    pad = dict(frame="integrate", rate_hz=100.0, window_s=0.01, response_time_s=0.0)
+    if "sensor_scan_rate" in planted:
+        pad.update(frame="scan", rate_hz=planted["sensor_scan_rate"])
+    if "sensor_window" in planted:
+        pad.update(window_s=planted["sensor_window"])
+    return pad
+
+
+def _effect_in_se(runs, planted) -> float:
+    """RMS over cells of the planted pad's effect on a cell's mean log peak (the same runs
+    read by the baseline pad and by the planted one, no scatter), in standard errors of a
+    three-test cell mean under the lab's scatter."""
+    cells: dict = {}
+    for cfg, _, loc, cap, sig in runs:
+        base = sig.expected_peak(PadModel(capacity_pa=cap))
+        seen = sig.expected_peak(PadModel(capacity_pa=cap, **_pad(planted)))
+        cells.setdefault((cfg, loc), []).append(math.log(max(seen, 1e-9) / max(base, 1e-9)))
+    m = np.array([np.mean(v) for v in cells.values()])
+    return float(np.sqrt(np.mean(m ** 2)) / (measured_log_sd() / math.sqrt(3)))
+
+
+def _measured(runs, planted, seed, path):
+    """Three tests a cell: the synthetic runs read by the planted pad, times the lab's
+    scatter."""
+    rng = np.random.default_rng(seed)
+    sd = measured_log_sd()
+    rows = [(cfg[0], cfg[1], cfg[2], loc, k,
+             sig.expected_peak(PadModel(capacity_pa=cap, **_pad(planted)))
+             * math.exp(rng.normal(0, sd))) for cfg, k, loc, cap, sig in runs]
     pd.DataFrame(rows, columns=["cluster", "angle_deg", "offset_m", "location", "test",
                                 "force_N"]).to_csv(path, index=False)
     return path
 
 
+# The planted scan rate must move the cells by this many standard errors of a cell mean (RMS):
+# measured on 2026-12-21 over one set of synthetic packings x 20 noise draws per rate, the
+# rate was selected first in 20/20 draws at 3.5-13 Hz (effect >= 4.4 SE on the baseline's
+# packings), 18/20 at 16 Hz (3.7 SE), 16/20 at 19 Hz (3.1 SE), 11/20 at 22 Hz, 6/20 at 25 Hz;
+# every miss selected nothing (never another cause).  CI drew 24.7 Hz (2.3 SE) and failed.
+MIN_SCAN_EFFECT_SE = 4.0
+
+
 def test_a_planted_scan_rate_is_found(store, tmp_path):
     seed = _seed()
-    rate = math.exp(random.Random(seed).uniform(math.log(3.0), math.log(30.0)))
-    print(f"replay: seed {seed}, sensor_scan_rate {rate:.3g} Hz")
     sc = get_scenario("small")
     feats = _features(store, sc)
-    measured = _measured(store, sc, {"sensor_scan_rate": rate}, seed, tmp_path / "m.csv")
+    runs = _synthetic_runs(store, sc, {}, seed)
+    draw = random.Random(seed)
+    for _ in range(100):
+        rate = math.exp(draw.uniform(math.log(3.0), math.log(30.0)))
+        effect = _effect_in_se(runs, {"sensor_scan_rate": rate})
+        if effect >= MIN_SCAN_EFFECT_SE:
+            break
+    else:
+        pytest.fail(f"seed {seed}: no scan rate in 3-30 Hz moves these cells by "
+                    f"{MIN_SCAN_EFFECT_SE} SE")
+    print(f"replay: seed {seed}, sensor_scan_rate {rate:.3g} Hz, effect {effect:.2f} SE")
+    measured = _measured(runs, {"sensor_scan_rate": rate}, seed, tmp_path / "m.csv")
     rep = criticize(feats, tmp_path / "report", measured_path=measured, fold_by="offset_m",
                     candidates=["sensor_window", "sensor_scan_rate", "sensor_response_time",
                                 "sensor_capacity"], figures=False)
     first = rep["selected"][0] if rep["selected"] else None
     assert first is not None and first["cause"] == "sensor_scan_rate", rep["steps"]
     assert abs(math.log(first["estimate"] / rate)) < math.log(2.0), (first, rate)
-
