@@ -134,11 +134,12 @@ def _measured(runs, planted, seed, path):
     return path
 
 
-# The planted scan rate must move the cells by this many standard errors of a cell mean (RMS):
-# measured on 2026-12-21 over one set of synthetic packings x 20 noise draws per rate, the
-# rate was selected first in 20/20 draws at 3.5-13 Hz (effect >= 4.4 SE on the baseline's
-# packings), 18/20 at 16 Hz (3.7 SE), 16/20 at 19 Hz (3.1 SE), 11/20 at 22 Hz, 6/20 at 25 Hz;
-# every miss selected nothing (never another cause).  CI drew 24.7 Hz (2.3 SE) and failed.
+# The planted scan rate must move the cells by this many standard errors of a cell mean (RMS).
+# Measured on 2026-12-21 on two sets of synthetic packings (seeds 6176 and 87) x 20 noise draws
+# a rate: the rate was selected first in all 200 draws at 3.5-13 Hz (effect 4.0-9.0 SE), in
+# 18/20 and 19/20 at 16 Hz (3.7, 3.3 SE), 16 and 15 at 19 Hz (3.1, 2.7 SE), 11 and 10 at 22 Hz,
+# 6 and 8 at 25 Hz; every miss selected nothing, never another cause.  CI drew 24.7 Hz
+# (2.3 SE) and failed.  Above ~15 Hz a scan and the 10 ms window read these cells alike.
 MIN_SCAN_EFFECT_SE = 4.0
 
 
