@@ -112,6 +112,26 @@ def read_dump_local(path: Path | str) -> pd.DataFrame:
     return _read_dump(path, "NUMBER OF ENTRIES", "ENTRIES", "dump local file")
 
 
+# ``compute wall/gran/local`` dumps: 'id force' (runs before 2026-12-21) or the contact point
+# first ('pos id force', of which the deck dumps the point, the ids and the force)
+WALL_CONTACT_COLUMNS = {
+    6: ["mesh", "triangle", "atom", "fx", "fy", "fz"],
+    9: ["px", "py", "pz", "mesh", "triangle", "atom", "fx", "fy", "fz"],
+}
+
+
+def read_wall_contacts(path: Path | str) -> pd.DataFrame:
+    """A dump of wall contacts: step, [contact point px py pz (m),] mesh, triangle, atom and
+    the force on the stone fx fy fz (N)."""
+    df = read_dump_local(path)
+    n = df.shape[1] - 1
+    if n not in WALL_CONTACT_COLUMNS:
+        raise ReadError(f"{path}: {n} columns a contact; a wall contact dump has "
+                        f"{' or '.join(map(str, WALL_CONTACT_COLUMNS))}")
+    df.columns = ["step"] + WALL_CONTACT_COLUMNS[n]
+    return df
+
+
 def read_dump_custom(path: Path | str, steps=None) -> pd.DataFrame:
     """The frames of a ``dump custom`` file (all, or those at ``steps``), one row per atom,
     with a ``step`` column."""

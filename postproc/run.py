@@ -17,7 +17,8 @@ import pandas as pd
 
 from liggghts_flume.errors import ReadError
 
-from .readers import dump_steps, read_ave_time, read_dump_custom, read_dump_local
+from .readers import (dump_steps, read_ave_time, read_dump_custom, read_dump_local,
+                      read_wall_contacts)
 from .sensor import BASE_CAPACITY_PA, WALL_CAPACITY_PA, SensedForce, TactileSensor
 
 
@@ -28,7 +29,7 @@ class PadInfo:
     normal: np.ndarray          # unit normal facing the flow
     n: int                      # cells per side
     cell_area_m2: np.ndarray    # (n*n,)
-    triangle_cell: np.ndarray   # triangle index -> cell index
+    triangle_cell: np.ndarray | None   # triangle -> cell, runs whose pads had 2 triangles a cell
     origin: np.ndarray
     axis_u: np.ndarray
     axis_v: np.ndarray
@@ -38,6 +39,30 @@ class PadInfo:
     @property
     def capacity_pa(self) -> float:
         return WALL_CAPACITY_PA if self.name.startswith("wall") else BASE_CAPACITY_PA
+
+    @cached_property
+    def layout(self):
+        """The pad's cell grid (:class:`liggghts_flume.geometry.pads.PadLayout`)."""
+        from liggghts_flume.geometry.pads import PadLayout
+
+        return PadLayout(self.name, self.origin, self.axis_u, self.axis_v, self.normal,
+                         self.size_u_m / self.n, self.size_v_m / self.n, self.n)
+
+    def cells_of(self, contacts: pd.DataFrame, where: str) -> np.ndarray:
+        """The cell of each of this pad's contacts: by contact point (``px``, ``py``, ``pz``)
+        or, for runs whose pads were meshed two triangles a cell, by triangle."""
+        if "px" in contacts.columns:
+            cells = self.layout.contact_cell(contacts[["px", "py", "pz"]].to_numpy(float))
+        elif self.triangle_cell is not None:
+            cells = self.triangle_cell[contacts["triangle"].to_numpy(int)]
+        else:
+            raise ReadError(f"{where}: contacts without contact points on a pad of "
+                            f"{self.n * self.n} cells in two triangles")
+        if (cells < 0).any():
+            bad = contacts[["px", "py", "pz"]].to_numpy()[cells < 0][0]
+            raise ReadError(f"{where}: {(cells < 0).sum()} contacts on mesh {self.name!r} "
+                            f"lie off its rectangle (first at {bad.tolist()} m)")
+        return cells
 
 
 class FlumeRunResult:
@@ -71,7 +96,8 @@ class FlumeRunResult:
                 p = m["pad"]
                 out[m["name"]] = PadInfo(
                     m["name"], i, np.asarray(m["normal"], float), int(p["n"]),
-                    np.asarray(p["cell_area_m2"], float), np.asarray(p["triangle_cell"], int),
+                    np.asarray(p["cell_area_m2"], float),
+                    np.asarray(p["triangle_cell"], int) if "triangle_cell" in p else None,
                     np.asarray(p["origin"], float), np.asarray(p["axis_u"], float),
                     np.asarray(p["axis_v"], float), float(p["size_u_m"]), float(p["size_v_m"]))
         return out
@@ -118,9 +144,9 @@ class FlumeRunResult:
 
     @cached_property
     def contacts(self) -> pd.DataFrame:
-        """Pad contact snapshots: step, t_s, mesh, triangle, atom, force on the stone."""
-        df = read_dump_local(self.path / "contacts.txt")
-        df.columns = ["step", "mesh", "triangle", "atom", "fx", "fy", "fz"]
+        """Pad contact snapshots: step, t_s, contact point px py pz (m; runs from 2026-12-21
+        on), mesh, triangle, atom, force on the stone fx fy fz (N)."""
+        df = read_wall_contacts(self.path / "contacts.txt")
         df["t_s"] = (df["step"] - self.manifest["release_step"]) * self.dt_s
         pad_idx = [p.mesh_index for p in self.pads.values()]
         return df[df["mesh"].isin(pad_idx)].reset_index(drop=True)
@@ -134,7 +160,7 @@ class FlumeRunResult:
         info = self.pads[pad]
         steps = self._contact_steps
         c = self.contacts[self.contacts["mesh"] == info.mesh_index]
-        cells = info.triangle_cell[c["triangle"].to_numpy(int)]
+        cells = info.cells_of(c, str(self.path / "contacts.txt"))
         # force on the pad = -(force on the stone); compressive normal = -(F_pad . n)
         fn = c[["fx", "fy", "fz"]].to_numpy() @ info.normal
         row = np.searchsorted(steps, c["step"].to_numpy(int))

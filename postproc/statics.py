@@ -24,7 +24,7 @@ from scipy.sparse.csgraph import connected_components
 from liggghts_flume.constants import GRAVITY_M_S2
 from liggghts_flume.errors import check_positive
 
-from .readers import read_dump_custom, read_dump_local
+from .readers import read_dump_custom, read_dump_local, read_wall_contacts
 from .run import FlumeRunResult
 
 G = GRAVITY_M_S2
@@ -51,10 +51,9 @@ def resting_load(result: FlumeRunResult, pads: list[str], window_s: float = 0.05
     """The pads' final load against the weight at rest on them (see the module docstring)."""
     check_positive("rest_speed_m_s", rest_speed_m_s, "m/s")
     path = result.path
-    walls = _last_frame(read_dump_local(path / "final_walls.txt"))
+    walls = _last_frame(read_wall_contacts(path / "final_walls.txt"))
     pairs = _last_frame(read_dump_local(path / "final_pairs.txt"))
     atoms = _last_frame(read_dump_custom(path / "final_particles.txt"))
-    walls.columns = ["step", "mesh", "triangle", "atom", "fx", "fy", "fz"]
     pairs.columns = ["step", "a", "b", "periodic", "fx", "fy", "fz"]
     body_col = "mol" if "mol" in atoms.columns else "id"
     atom_body = dict(zip(atoms["id"].astype(int), atoms[body_col].astype(int)))

@@ -9,7 +9,7 @@ import pytest
 from liggghts_flume.contact import ContactModel
 from liggghts_flume.experiments.flume import run_flume
 from liggghts_flume.runstore import RunStore
-from postproc.readers import ReadError, read_dump_local
+from postproc.readers import ReadError, read_wall_contacts
 from postproc.run import FlumeRunResult
 from postproc.statics import resting_load
 from postproc.summary import flume_summary
@@ -80,7 +80,7 @@ def test_final_mesh_dump_of_a_pad_matches_its_force(finished):
     _, _, _, result = finished
     for pad in ("base_pad_toe", "base_pad_wall"):
         mesh = result.final_pad_mesh(pad)
-        assert mesh.n_cells == 512
+        assert mesh.n_cells == 2            # the pad's two triangles (cells are binned)
         # 'stresscomponents' is written as the 3-component cell array 'stress' (force / area)
         assert {"stress", "normal_stress_average", "area"} <= set(mesh.cell_data.keys())
         force = (np.asarray(mesh.cell_data["stress"]) *
@@ -88,6 +88,36 @@ def test_final_mesh_dump_of_a_pad_matches_its_force(finished):
         normal = -(force @ result.pads[pad].normal)
         total = result.normal_force(pad, include_quench=True)[-1]
         assert normal == pytest.approx(total, rel=0.02, abs=0.05)
+
+
+def test_pad_contacts_are_binned_by_their_point_on_the_pad(finished):
+    """'compute wall/gran/local pos' gives the contact point on the mesh: for a sphere on a
+    flat pad it is the sphere centre's projection onto the pad, the centre a radius (less the
+    overlap) off it; every pad contact falls in a cell, and the cells carry the pads' load."""
+    from postproc.readers import read_dump_custom
+
+    _, _, _, result = finished
+    walls = read_wall_contacts(result.path / "final_walls.txt")
+    walls = walls[walls["step"] == walls["step"].max()]
+    atoms = read_dump_custom(result.path / "final_particles.txt")
+    atoms = atoms[atoms["step"] == atoms["step"].max()].set_index("id")
+    seen = 0
+    for name, info in result.pads.items():
+        c = walls[walls["mesh"] == info.mesh_index]
+        seen += len(c)
+        point = c[["px", "py", "pz"]].to_numpy()
+        centre = atoms.loc[c["atom"].astype(int), ["x", "y", "z"]].to_numpy()
+        radius = atoms.loc[c["atom"].astype(int), "radius"].to_numpy()
+        height = (centre - info.origin) @ info.normal
+        assert np.allclose(centre - np.outer(height, info.normal), point, atol=1e-6)
+        assert ((height <= radius) & (height > 0.99 * radius)).all()
+        assert (info.cells_of(c, name) >= 0).all()
+        snap_t, cells = result.cell_snapshots(name)
+        contacts = result.contacts[result.contacts["mesh"] == info.mesh_index]
+        total = (contacts[["fx", "fy", "fz"]].to_numpy() @ info.normal).sum()
+        assert cells.sum() == pytest.approx(total)
+        assert cells.shape == (snap_t.size, 256)
+    assert seen > 0, "no stone rests on a pad in the final state"
 
 
 def test_a_finished_run_is_reused_not_recomputed(finished):
@@ -105,8 +135,8 @@ def test_forces_are_totalled_for_every_part_but_the_sheet(finished):
     with pytest.raises(ReadError, match="did not total the force on part 'sheet'"):
         result.normal_force("sheet")
     # the stones still touch it: its contacts are dumped with the pads'
-    raw = read_dump_local(result.path / "contacts.txt")
-    assert (raw.iloc[:, 1].astype(int) == parts.index("sheet")).sum() > 10
+    raw = read_wall_contacts(result.path / "contacts.txt")
+    assert (raw["mesh"].astype(int) == parts.index("sheet")).sum() > 10
 
 
 def test_one_particle_frame_is_the_nearest_frame_of_the_whole_dump(finished):

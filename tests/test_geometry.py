@@ -180,26 +180,42 @@ def test_pads_grid_and_cell_mapping(offset):
     rng = np.random.default_rng(3)
     for name in f.pad_names:
         lay, mesh = f.pad_layout(name), parts[name]
-        assert lay.n == 16 and lay.n_cells == 256 and len(mesh.faces) == 512
+        # LIGGGHTS meshes the pad as one rectangle of two triangles; the cells are binned
+        assert lay.n == 16 and lay.n_cells == 256 and len(mesh.faces) == 2
+        assert mesh.area == pytest.approx(lay.size_u_m * lay.size_v_m)
         assert lay.cell_centres.shape == (256, 3) and lay.cell_areas.shape == (256,)
+        cells = lay.cell_mesh()
+        assert len(cells.faces) == 512
         assert np.array_equal(lay.triangle_cell, np.repeat(np.arange(256), 2))
-        # cell k owns triangles 2k and 2k+1, cells in row-major order
-        assert np.array_equal(lay.cell_index(mesh.triangles_center), lay.triangle_cell)
+        # in the cell mesh cell k owns triangles 2k and 2k+1, cells in row-major order
+        assert np.array_equal(lay.cell_index(cells.triangles_center), lay.triangle_cell)
+        assert np.array_equal(lay.contact_cell(cells.triangles_center), lay.triangle_cell)
         assert lay.cell_areas.sum() == pytest.approx(mesh.area)
+        assert np.allclose(cells.face_normals, mesh.face_normals[0])
         # random points on the pad land in the cell computed by hand
         fu, fv = rng.random(2000), rng.random(2000)
         pts = (lay.origin + np.outer(fu * lay.size_u_m, lay.axis_u)
                + np.outer(fv * lay.size_v_m, lay.axis_v))
         expect = np.floor(fv * 16).astype(int) * 16 + np.floor(fu * 16).astype(int)
         assert np.array_equal(lay.cell_index(pts), expect)
+        assert np.array_equal(lay.contact_cell(pts), expect)
         # and off the pad: -1; a stone centre a radius off the plane still maps
         before = pts - (0.5 * lay.size_u_m + 1e-6) * lay.axis_u
         assert (lay.cell_index(before)[fu < 0.5] == -1).all()
         lifted = pts + 0.04 * lay.normal
         assert np.array_equal(lay.cell_index(lifted), expect)
         assert (lay.cell_index(lifted, max_distance_m=0.01) == -1).all()
+        # a contact point is on the mesh: rounded just past an edge it is the edge cell,
+        # farther off (or off the plane) it is not this pad's
+        corners = lay.origin + np.array([[0, 0], [1, 0], [0, 1], [1, 1]]) @ np.vstack(
+            [lay.size_u_m * lay.axis_u, lay.size_v_m * lay.axis_v])
+        out = corners + 1e-9 * (np.sign([[-1, -1], [1, -1], [-1, 1], [1, 1]]) @ np.vstack(
+            [lay.axis_u, lay.axis_v]))
+        assert lay.contact_cell(out).tolist() == [0, 15, 240, 255]
+        assert (lay.contact_cell(before)[fu < 0.5] == -1).all()
+        assert (lay.contact_cell(lifted) == -1).all()
         d = lay.to_dict()
-        assert len(d["triangle_cell"]) == 512 and d["n"] == 16
+        assert d["n"] == 16 and d["cells_by"] == "contact_point" and "triangle_cell" not in d
 
 
 def test_pad_lengths_follow_the_wall():

@@ -1,10 +1,14 @@
 """Sensing pads: n x n cells (paper: 256 = 16 x 16 square cells per TactArray pad).
 
-A pad is a planar rectangle meshed as an n x n grid, two triangles per cell, written cell
-by cell in row-major order: cell k = row * n + col owns triangles 2k and 2k+1, rows along
-``axis_v`` and columns along ``axis_u``.  LIGGGHTS' per-triangle output (triangle ids
-0-based in STL order) then maps to cells with ``triangle_cell``, and contact points map
-to cells with :meth:`PadLayout.cell_index`.
+A pad is a planar rectangle of n x n cells, rows along ``axis_v`` and columns along
+``axis_u``, cell k = row * n + col.  LIGGGHTS sees it as two triangles: each contact's
+point on the mesh (``compute wall/gran/local pos``) is mapped to its cell by
+:meth:`PadLayout.cell_index`.  Why not one pair of triangles a cell: a 512-triangle pad under
+resting stones doubled the time a step took (C1 spheres 45 deg, wall 0.25 m off: 22.6 s
+against 12.5 s for the same 1.6 s of flow, farm-bench 2026-12-21), and binning by contact
+point gave the same cell as the triangle for 31,608 of 31,608 pad contacts of that run.
+:meth:`PadLayout.cell_mesh` is the n x n grid (two triangles a cell, cell k owning 2k and
+2k+1) for maps and renders.
 """
 
 from __future__ import annotations
@@ -61,7 +65,7 @@ class PadLayout:
 
     @property
     def triangle_cell(self) -> np.ndarray:
-        """(2*n*n,) cell index of each triangle, in STL order."""
+        """(2*n*n,) cell index of each triangle of :meth:`cell_mesh`, in its order."""
         return np.repeat(np.arange(self.n_cells), 2)
 
     def cell_index(self, points, max_distance_m: float | None = None) -> np.ndarray:
@@ -80,7 +84,28 @@ class PadLayout:
             ok &= np.abs(p @ self.normal) <= max_distance_m
         return np.where(ok, row * self.n + col, -1)
 
+    def contact_cell(self, points, tolerance_m: float = 1e-6) -> np.ndarray:
+        """Cell of each contact point on the pad's mesh (N, 3).
+
+        A point on an edge can round to just outside the rectangle: within ``tolerance_m``
+        (m) it goes to the edge cell; a point farther off is not on this pad and gets -1.
+        """
+        p = np.atleast_2d(np.asarray(points, dtype=float)) - self.origin
+        a, b = p @ self.axis_u, p @ self.axis_v
+        ok = ((a >= -tolerance_m) & (a <= self.size_u_m + tolerance_m)
+              & (b >= -tolerance_m) & (b <= self.size_v_m + tolerance_m)
+              & (np.abs(p @ self.normal) <= tolerance_m))
+        col = np.clip(np.floor(a / self.cell_size_u_m).astype(np.int64), 0, self.n - 1)
+        row = np.clip(np.floor(b / self.cell_size_v_m).astype(np.int64), 0, self.n - 1)
+        return np.where(ok, row * self.n + col, -1)
+
     def mesh(self) -> trimesh.Trimesh:
+        """The pad as LIGGGHTS meshes it: the rectangle in two triangles."""
+        pts, tris = grid(self.size_u_m, self.size_v_m, 1, 1)
+        return planar_mesh(pts, tris, self.origin, self.axis_u, self.axis_v, self.normal)
+
+    def cell_mesh(self) -> trimesh.Trimesh:
+        """The n x n cells, two triangles a cell (cell k owns triangles 2k and 2k+1)."""
         pts, tris = grid(self.size_u_m, self.size_v_m, self.n, self.n)
         # planar_mesh only flips all triangles at once, so the cell order is kept
         return planar_mesh(pts, tris, self.origin, self.axis_u, self.axis_v, self.normal)
@@ -91,4 +116,5 @@ class PadLayout:
                 "axis_u": self.axis_u.tolist(), "axis_v": self.axis_v.tolist(),
                 "normal": self.normal.tolist(), "size_u_m": self.size_u_m,
                 "size_v_m": self.size_v_m, "cell_area_m2": self.cell_areas.tolist(),
-                "triangle_cell": self.triangle_cell.tolist()}
+                "cell_size_u_m": self.cell_size_u_m, "cell_size_v_m": self.cell_size_v_m,
+                "cells_by": "contact_point"}
