@@ -147,6 +147,8 @@ def write_flume_inputs(scenario: Scenario, run_dir: Path) -> dict:
                     templates=t_ctx),
         release_region="meshes/release_region.vtk",
         wall_pad="wall_pad",
+        # rest is judged upstream of the wall's back (see common.j2 body_speed)
+        wall_back_x=fmt(flume.wall_offset_m + flume.wall_thickness_m),
         settle=dict(gamma=fmt(settle_gamma(templates, control.settle_tau_s)),
                     tau_s=fmt(control.settle_tau_s),
                     chunk_steps=_steps(control.check_interval_s, dt),
