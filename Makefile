@@ -97,7 +97,7 @@ calibrate: install
 	$(FLUME) calibrate drop
 
 ## campaign: the paper's 144 runs (2 clusters x 3 angles x 4 offsets x 2 shapes x 3 seeds), resumable
-##           -> results/campaign/{runs,summary}.csv, metrics.json, figures (63 min on 2 cores, measured 2026-12-21)
+##           -> results/campaign/{runs,summary}.csv, metrics.json, figures (44 min on 2 cores, measured 2026-12-21)
 campaign: install
 	$(FLUME) campaign --out results/campaign
 
