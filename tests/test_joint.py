@@ -273,3 +273,99 @@ def test_the_criticism_of_clumps_only_runs_selects_with_clumps(tmp_path):
     assert "clumps" in rep["baseline"]["model"]
     assert rep["selection_by_shape"] == {}
     assert [s["cause"] for s in rep["selected"]][:1] == ["sensor_window"], rep["steps"]
+
+
+RUNOUT_FRICTION_RUNS = (0.1, 0.8, 1.5)       # variant runs (seed 1); the baseline's is 0.38
+
+
+def _runout_world(rng):
+    """A continuous run cause: each set-back cell's log peak falls linearly with the run-out
+    friction (its own slope: more friction, fewer stones reach the pad or the wall); the
+    toe-wall cells, which no run-out cause reaches, do not move."""
+    cells = _cells()
+    slope = np.where(cells["offset_m"] > 0, rng.uniform(-2.0, -0.2, len(cells)), 0.0)
+    return cells, slope
+
+
+def _runout_effects(t, slope, planted):
+    """Each planted cause's change of the cells' log peaks, the other cause planted too, as
+    the RMS of the part the other cause cannot mimic: a window lowers cell i by
+    beta_i log(w / 10 ms) at any w, the run-out friction by slope_i (mu - 0.38) at any mu, so
+    the other's effect is taken out by least squares along its direction."""
+    n = len(slope)
+    w, mu = planted["sensor_window"], planted["runout_friction"]
+    shift = slope * (mu - 0.38)
+    both = np.array([_log_peak(t, i, w, 0.0, 345.0) for i in range(n)]) + shift
+    d = {"sensor_window": both - shift - [_log_peak(t, i, F.BASE_WINDOW_S, 0.0, 345.0)
+                                           for i in range(n)],
+         "runout_friction": shift}
+    other = {"sensor_window": slope, "runout_friction": t["beta"][:n]}
+    out = {}
+    for name, e in d.items():
+        u = np.asarray(other[name], float)
+        rest = e - (e @ u) / (u @ u) * u
+        out[name], out[name + "_not_mimicked"] = (float(np.sqrt(np.mean(e ** 2))),
+                                                   float(np.sqrt(np.mean(rest ** 2))))
+    return out
+
+
+def test_a_planted_run_cause_and_a_pad_window_are_both_selected(tmp_path):
+    """A continuous run cause (run-out friction, variant runs at three values) planted with a
+    pad window, each drawn from its range until the part of its effect that the other cannot
+    mimic moves the cells by 3 SE of a cell mean in RMS: both are selected first, each
+    estimate near its planted value.  Measured 2026-12-21: with a 2 SE bar on the whole
+    effect 1 of 36 draws failed (seed 54104, friction 0.73: RMS 0.44, of which the window
+    mimicked most; window 0.127 s for 0.068, friction gain 0.044 [-0.006, 0.091]); with a
+    2 SE bar on the part not mimicked 1 of 40 (seed 160953: 0.364 against 0.346, the friction
+    estimated 0.76 [0.66, 0.92] for 0.89 but its gain 0.051 [-0.040, 0.136]).  ``FLUME_REPLAY_SEED=<printed seed>`` replays a run."""
+    import os
+
+    seed = int(os.environ.get("FLUME_REPLAY_SEED") or random.SystemRandom().randrange(10 ** 6))
+    draw, rng = random.Random(seed), np.random.default_rng(seed)
+    se = LAB_LOG_SD / math.sqrt(LAB_TESTS)
+    t = _truth(rng, len(_cells()))
+    cells, slope = _runout_world(rng)
+    for _ in range(200):
+        planted = {"sensor_window": math.exp(draw.uniform(math.log(0.02), math.log(0.15))),
+                   "runout_friction": draw.uniform(0.1, 1.5)}
+        effects = _runout_effects(t, slope, planted)
+        if all(effects[k + "_not_mimicked"] >= 3 * se for k in ("sensor_window",
+                                                               "runout_friction")):
+            break
+    else:
+        raise AssertionError(f"seed {seed}: no detectable pair in 200 draws")
+    print(f"replay: seed {seed}, planted {planted}, effects in log {effects}")
+    feats, _ = _tables(t, cells, {}, rng)
+    index = {(r["cluster"], r["angle_deg"], r["offset_m"], r["location"]): i
+             for i, r in cells.iterrows()}
+    base = feats[feats["seed"] == 1]
+    idx = base.apply(lambda r: index[(r["cluster"], r["angle_deg"], r["offset_m"],
+                                      r["location"])], axis=1).to_numpy()
+    variants = [base.assign(run_key=base["run_key"] + f"-runout{v}", runout_friction=v,
+                            peak_N=base["peak_N"].to_numpy() * np.exp(slope[idx] * (v - 0.38)))
+                for v in RUNOUT_FRICTION_RUNS]
+    meas = []
+    for i, r in cells.iterrows():
+        true = (_log_peak(t, i, planted["sensor_window"], 0.0, 345.0)
+                + slope[i] * (planted["runout_friction"] - 0.38))
+        for test in range(1, LAB_TESTS + 1):
+            meas.append((r["cluster"], r["angle_deg"], r["offset_m"], r["location"], test,
+                         math.exp(true + rng.normal(0, LAB_LOG_SD))))
+    path = tmp_path / "measured.csv"
+    pd.DataFrame(meas, columns=["cluster", "angle_deg", "offset_m", "location", "test",
+                                "force_N"]).to_csv(path, index=False)
+    mc, s2, _ = measured_cells(path)
+    data = joint.build(mc, pd.concat([feats, *variants], ignore_index=True), s2_lab=s2)
+    assert data.run_axes["runout_friction"]["spheres"][1] == sorted(RUNOUT_FRICTION_RUNS)
+    sel = joint.forward_selection(data, ["sensor_window", "sensor_capacity", "runout_friction"],
+                                  seed=seed)
+    # the planted pair comes first; a third cause may follow: in 1 of 42 draws (2026-12-21,
+    # seed 197480) the capacity was kept third with a gain of 0.012 [0.003, 0.020] and an
+    # interval over its whole range [100, 3000] kPa (docs/criticism.md)
+    first_two = [s["added"] for s in sel["steps"][:2] if s["kept"]]
+    assert set(first_two) == {"sensor_window", "runout_friction"}, sel["steps"]
+    # estimates of the final joint fit, as reported
+    chosen = {s["cause"]: s for s in sel["selected"]}
+    assert abs(chosen["runout_friction"]["estimate"] - planted["runout_friction"]) < 0.2, (
+        chosen["runout_friction"], planted)
+    assert abs(math.log(chosen["sensor_window"]["estimate"] / planted["sensor_window"])) < 0.35
