@@ -173,6 +173,23 @@ def test_two_recalibrated_choices_cannot_be_combined():
         joint.Model(("contact_law", "rolling_model"), shape="clumps")
 
 
+def _cell_of_rows(rows):
+    """Each features row's cell index in _cells() order."""
+    index = {(r["cluster"], r["angle_deg"], r["offset_m"], r["location"]): i
+             for i, r in _cells().iterrows()}
+    return rows.apply(lambda r: index[(r["cluster"], r["angle_deg"], r["offset_m"],
+                                       r["location"])], axis=1).to_numpy()
+
+
+def _write_measured(true_log, rng, path):
+    """Three lab tests a cell at the given true log peaks, with the lab's scatter."""
+    meas = [(r["cluster"], r["angle_deg"], r["offset_m"], r["location"], test,
+             math.exp(true_log[i] + rng.normal(0, LAB_LOG_SD)))
+            for i, r in _cells().iterrows() for test in range(1, LAB_TESTS + 1)]
+    pd.DataFrame(meas, columns=["cluster", "angle_deg", "offset_m", "location", "test",
+                                "force_N"]).to_csv(path, index=False)
+
+
 def _with_law_variant(feats, t, meas_path, planted, rng, shape=None, shape_shift=0.0,
                       columns=(("normal_law", "hertz"),)):
     """Add seed-1 runs of a re-calibrated model choice (by default contact_law = hertz: other
@@ -183,21 +200,12 @@ def _with_law_variant(feats, t, meas_path, planted, rng, shape=None, shape_shift
     base = feats[feats["seed"] == 1].copy()
     if shape is not None:
         base = base[base["shape"] == shape]
-    cell_index = {(r["cluster"], r["angle_deg"], r["offset_m"], r["location"]): i
-                  for i, r in _cells().iterrows()}
-    idx = base.apply(lambda r: cell_index[(r["cluster"], r["angle_deg"], r["offset_m"],
-                                           r["location"])], axis=1).to_numpy()
+    idx = _cell_of_rows(base)
     var = base.assign(run_key=base["run_key"] + "-variant", **dict(columns),
                       restitution=0.21, rolling_friction=0.25,
                       peak_N=base["peak_N"].to_numpy() * np.exp(shift[idx]))
-    meas = []
-    for i, r in _cells().iterrows():
-        true = _log_peak(t, i, planted["sensor_window"], 0.0, 345.0, shape_shift) + shift[i]
-        for test in (1, 2, 3):
-            meas.append((r["cluster"], r["angle_deg"], r["offset_m"], r["location"], test,
-                         math.exp(true + rng.normal(0, 0.3))))
-    pd.DataFrame(meas, columns=["cluster", "angle_deg", "offset_m", "location", "test",
-                                "force_N"]).to_csv(meas_path, index=False)
+    _write_measured([_log_peak(t, i, planted["sensor_window"], 0.0, 345.0, shape_shift)
+                     + shift[i] for i in range(len(_cells()))], rng, meas_path)
     return pd.concat([feats, var], ignore_index=True)
 
 
@@ -336,24 +344,15 @@ def test_a_planted_run_cause_and_a_pad_window_are_both_selected(tmp_path):
         raise AssertionError(f"seed {seed}: no detectable pair in 200 draws")
     print(f"replay: seed {seed}, planted {planted}, effects in log {effects}")
     feats, _ = _tables(t, cells, {}, rng)
-    index = {(r["cluster"], r["angle_deg"], r["offset_m"], r["location"]): i
-             for i, r in cells.iterrows()}
     base = feats[feats["seed"] == 1]
-    idx = base.apply(lambda r: index[(r["cluster"], r["angle_deg"], r["offset_m"],
-                                      r["location"])], axis=1).to_numpy()
+    idx = _cell_of_rows(base)
     variants = [base.assign(run_key=base["run_key"] + f"-runout{v}", runout_friction=v,
                             peak_N=base["peak_N"].to_numpy() * np.exp(slope[idx] * (v - 0.38)))
                 for v in RUNOUT_FRICTION_RUNS]
-    meas = []
-    for i, r in cells.iterrows():
-        true = (_log_peak(t, i, planted["sensor_window"], 0.0, 345.0)
-                + slope[i] * (planted["runout_friction"] - 0.38))
-        for test in range(1, LAB_TESTS + 1):
-            meas.append((r["cluster"], r["angle_deg"], r["offset_m"], r["location"], test,
-                         math.exp(true + rng.normal(0, LAB_LOG_SD))))
     path = tmp_path / "measured.csv"
-    pd.DataFrame(meas, columns=["cluster", "angle_deg", "offset_m", "location", "test",
-                                "force_N"]).to_csv(path, index=False)
+    _write_measured([_log_peak(t, i, planted["sensor_window"], 0.0, 345.0)
+                     + slope[i] * (planted["runout_friction"] - 0.38)
+                     for i in range(len(cells))], rng, path)
     mc, s2, _ = measured_cells(path)
     data = joint.build(mc, pd.concat([feats, *variants], ignore_index=True), s2_lab=s2)
     assert data.run_axes["runout_friction"]["spheres"][1] == sorted(RUNOUT_FRICTION_RUNS)

@@ -68,36 +68,33 @@ class PadLayout:
         """(2*n*n,) cell index of each triangle of :meth:`cell_mesh`, in its order."""
         return np.repeat(np.arange(self.n_cells), 2)
 
-    def cell_index(self, points, max_distance_m: float | None = None) -> np.ndarray:
+    def cell_index(self, points, max_distance_m: float | None = None,
+                   edge_tolerance_m: float = 0.0) -> np.ndarray:
         """Cell index of each point (N, 3), or -1 outside the pad.
 
         Points are projected along the pad's normal: contact points lie on the pad, but a
         stone's centre (what some LIGGGHTS outputs give) lies a radius off it.  With
-        ``max_distance_m``, points farther than that from the pad's plane also get -1.
+        ``max_distance_m``, points farther than that from the pad's plane also get -1; points
+        up to ``edge_tolerance_m`` outside an edge belong to the edge cell.
         """
         p = np.atleast_2d(np.asarray(points, dtype=float)) - self.origin
         a = p @ self.axis_u / self.cell_size_u_m
         b = p @ self.axis_v / self.cell_size_v_m
-        col, row = np.floor(a).astype(np.int64), np.floor(b).astype(np.int64)
-        ok = (col >= 0) & (col < self.n) & (row >= 0) & (row < self.n)
+        tu, tv = edge_tolerance_m / self.cell_size_u_m, edge_tolerance_m / self.cell_size_v_m
+        ok = (a >= -tu) & (a <= self.n + tu) & (b >= -tv) & (b <= self.n + tv)
+        col = np.clip(np.floor(a).astype(np.int64), 0, self.n - 1)
+        row = np.clip(np.floor(b).astype(np.int64), 0, self.n - 1)
+        if edge_tolerance_m == 0.0:   # the far edges themselves are outside, as before
+            ok &= (a < self.n) & (b < self.n)
         if max_distance_m is not None:
             ok &= np.abs(p @ self.normal) <= max_distance_m
         return np.where(ok, row * self.n + col, -1)
 
     def contact_cell(self, points, tolerance_m: float = 1e-6) -> np.ndarray:
-        """Cell of each contact point on the pad's mesh (N, 3).
-
-        A point on an edge can round to just outside the rectangle: within ``tolerance_m``
-        (m) it goes to the edge cell; a point farther off is not on this pad and gets -1.
-        """
-        p = np.atleast_2d(np.asarray(points, dtype=float)) - self.origin
-        a, b = p @ self.axis_u, p @ self.axis_v
-        ok = ((a >= -tolerance_m) & (a <= self.size_u_m + tolerance_m)
-              & (b >= -tolerance_m) & (b <= self.size_v_m + tolerance_m)
-              & (np.abs(p @ self.normal) <= tolerance_m))
-        col = np.clip(np.floor(a / self.cell_size_u_m).astype(np.int64), 0, self.n - 1)
-        row = np.clip(np.floor(b / self.cell_size_v_m).astype(np.int64), 0, self.n - 1)
-        return np.where(ok, row * self.n + col, -1)
+        """Cell of each contact point on the pad's mesh (N, 3): a point on an edge can round
+        to just outside the rectangle, and within ``tolerance_m`` (m, also off the plane) it
+        goes to the edge cell; a point farther off is not on this pad and gets -1."""
+        return self.cell_index(points, max_distance_m=tolerance_m, edge_tolerance_m=tolerance_m)
 
     def mesh(self) -> trimesh.Trimesh:
         """The pad as LIGGGHTS meshes it: the rectangle in two triangles."""
