@@ -153,6 +153,7 @@ def test_a_planted_window_and_capacity_are_both_selected_with_intervals_that_hol
         assert abs(math.log(est / value)) < 0.35, (name, est, value, seed)
     # each kept step lowered the held-out error by more than its interval's width from 0
     assert all(s["gain_ci"][0] > 0 for s in sel["steps"] if s["kept"])
+    _assert_kept_causes_are_told_from_their_baseline(data, sel)
 
 
 def test_nothing_is_selected_when_the_baseline_is_right(tmp_path):
@@ -368,3 +369,47 @@ def test_a_planted_run_cause_and_a_pad_window_are_both_selected(tmp_path):
     assert abs(chosen["runout_friction"]["estimate"] - planted["runout_friction"]) < 0.2, (
         chosen["runout_friction"], planted)
     assert abs(math.log(chosen["sensor_window"]["estimate"] / planted["sensor_window"])) < 0.35
+    _assert_kept_causes_are_told_from_their_baseline(data, sel)
+
+
+def _assert_kept_causes_are_told_from_their_baseline(data, sel):
+    """Every kept cause's profile chi^2 at its baseline value, in the final joint fit, is
+    3.84 or more above the minimum; a cause passed over as not located is never kept."""
+    final = joint.fit(data, joint.Model(tuple(sel["final_model"])))
+    for s in sel["selected"]:
+        prof = final.profiles[s["cause"]]
+        b = joint.baseline_x(data, s["cause"])
+        if b is None:
+            continue
+        at = prof[min(prof, key=lambda x: abs(x - b))] if not isinstance(b, str) else prof[b]
+        assert at - min(prof.values()) >= joint.CHI2_95, (s, at, min(prof.values()))
+    passed_over = {c for st in sel["steps"] for c in st.get("not_located", [])}
+    assert not passed_over & {s["cause"] for s in sel["selected"]}, sel["steps"]
+
+
+def _fit_with_profile(cause, profile, closed="closed"):
+    return joint.JointFit(joint.Model((cause,)), {cause: None}, {}, min(profile.values()),
+                          {cause: closed}, {}, {cause: profile})
+
+
+def test_a_cause_is_located_only_when_its_baseline_is_excluded_and_its_search_not_open():
+    """The likelihood-ratio rule of the forward selection on hand-made profiles: the
+    baseline's profile chi^2 must be 3.84 above the minimum (the 95 % bound that closes a
+    search); a search open at both ends never locates; a cause with no baseline on its axis
+    (an instantaneous scan) is judged by its search alone."""
+    x = [math.log(v) for v in (3.0, 30.0, 345.0, 3000.0)]
+    assert joint.located(_fit_with_profile("sensor_capacity", dict(zip(x, (9.0, 0.0, 5.0, 6.0)))),
+                         "sensor_capacity", math.log(345.0))
+    assert not joint.located(_fit_with_profile("sensor_capacity",
+                                               dict(zip(x, (9.0, 0.0, 3.0, 6.0)))),
+                             "sensor_capacity", math.log(345.0))
+    assert not joint.located(_fit_with_profile("sensor_capacity", dict(zip(x, (1, 0, 9, 1))),
+                                               "open at both ends"), "sensor_capacity", None)
+    assert joint.located(_fit_with_profile("sensor_scan_rate", {0.0: 0.0, 1.0: 9.0},
+                                           "open at the low end"), "sensor_scan_rate", None)
+    law = {"hooke": 10.0, "hertz": 7.0}
+    assert not joint.located(_fit_with_profile("contact_law", law, "categorical"),
+                             "contact_law", "hooke")
+    law["hooke"] = 11.0
+    assert joint.located(_fit_with_profile("contact_law", law, "categorical"), "contact_law",
+                         "hooke")

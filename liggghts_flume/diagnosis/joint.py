@@ -16,7 +16,10 @@ is open.
 Forward selection (issue 15): from the baseline, add the cause whose joint refit lowers the
 held-out log-RMSE most (parameters fitted on one cluster, judged on the other, and back), keep
 it if the bootstrap interval of the gain excludes 0, and stop at three causes or at the first
-gain whose interval includes 0.  The bootstrap is paired: the cells are resampled within folds
+gain whose interval includes 0.  A candidate whose search is open at both ends of its range in
+the joint refit, or whose profile chi^2 at its baseline value is within 3.84 of the minimum
+(the data do not tell it from the baseline), is passed over at that step and listed as not
+located, whatever its held-out gain.  The bootstrap is paired: the cells are resampled within folds
 and both models' held-out residuals are scored on the same resample (the held-out fits are not
 repeated per resample: a refit on a resample of 21 cells with up to three parameters swung
 the gain's interval below 0 for planted effects the full fit recovers).  A
@@ -407,6 +410,7 @@ class JointFit:
     chi2_min: float
     closed: dict                     # cause -> "closed" | "open below" | "open above" | ...
     best_point: dict
+    profiles: dict = field(default_factory=dict)   # cause -> {search coordinate: profile chi^2}
 
 
 def fit(data: CellData, model: Model, cells=None, *, pts=None, pred=None) -> JointFit:
@@ -423,7 +427,7 @@ def summarize(model: Model, pts: list[dict], c2: np.ndarray) -> JointFit:
     k = int(np.argmin(c2))
     w = np.exp(-0.5 * (c2 - c2[k]))
     w = w / w.sum()
-    est, ci, closed = {}, {}, {}
+    est, ci, closed, profiles = {}, {}, {}, {}
     for c in model.causes:
         categorical = is_discrete(c)
         vals = np.array([p[c] for p in pts], dtype=object if categorical else float)
@@ -432,10 +436,12 @@ def summarize(model: Model, pts: list[dict], c2: np.ndarray) -> JointFit:
             prof = {v: float(np.min(c2[vals == v])) for v in nodes}
             est[c] = min(prof, key=prof.get)
             closed[c] = "categorical"
+            profiles[c] = prof
             continue
         u = np.unique(vals)
         marg = np.array([w[vals == x].sum() for x in u])
         prof = np.array([c2[vals == x].min() for x in u])
+        profiles[c] = dict(zip(u.tolist(), prof.tolist()))
         mean_x = float(np.sum(marg * u))
         cdf = np.cumsum(marg)
         q = [float(u[min(np.searchsorted(cdf, a), u.size - 1)]) for a in (0.025, 0.975)]
@@ -447,7 +453,7 @@ def summarize(model: Model, pts: list[dict], c2: np.ndarray) -> JointFit:
                      "open at both ends" if lo_open and hi_open else
                      "open at the low end" if lo_open else "open at the high end")
     best = {c: (pts[k][c] if is_discrete(c) else from_x(c, pts[k][c])) for c in model.causes}
-    return JointFit(model, est, ci, float(c2[k]), closed, best)
+    return JointFit(model, est, ci, float(c2[k]), closed, best, profiles)
 
 
 def _natural(cause: str, x: float) -> float:
@@ -547,6 +553,13 @@ def forward_selection(data: CellData, candidates: list[str] | None = None, *,
         if not options:
             break
         options.sort(key=lambda o: o[1]["heldout"])
+        # a cause the data do not locate (its profile chi^2 within 3.84 of the minimum at both
+        # ends of its range) is no finding, whatever its held-out gain: its fold fits can
+        # land anywhere in the range, and a positive gain then is luck of the folds
+        unlocated = [c for c, o in options
+                     if not located(o["fit"], c, baseline_x(data, c, shape))]
+        if len(unlocated) < len(options):
+            options = [(c, o) for c, o in options if c not in unlocated]
         name, best = options[0]
         gain = current["boot"] - best["boot"]
         gain_ci = _ci(gain)
@@ -555,13 +568,13 @@ def forward_selection(data: CellData, candidates: list[str] | None = None, *,
         step = {"step": len(selected) + 1, "added": name, "causes": list(chosen + (name,)),
                 "heldout_log_rmse": best["heldout"], "heldout_ci": _ci(best["boot"]),
                 "gain": current["heldout"] - best["heldout"], "gain_ci": gain_ci,
-                "chi2": best["fit"].chi2_min, "ties": ties,
+                "chi2": best["fit"].chi2_min, "ties": ties, "not_located": unlocated,
                 "estimates": best["fit"].estimate, "cis": best["fit"].ci,
                 "closed": best["fit"].closed,
                 "fold_fits": best["fold_fits"],
                 "others": [{"cause": c, "heldout_log_rmse": o["heldout"]} for c, o in options]}
         tried.append(step)
-        if gain_ci[0] <= 0.0:
+        if gain_ci[0] <= 0.0 or name in unlocated:
             step["kept"] = False
             break
         step["kept"] = True
@@ -577,6 +590,36 @@ def forward_selection(data: CellData, candidates: list[str] | None = None, *,
     return {"shape": shape, "path": path, "steps": tried, "selected": sel,
             "final_model": list(final.model.causes), "final_fit": final,
             "final_residuals": current["residuals"], "n_boot": n_boot}
+
+
+def baseline_x(data: CellData, cause: str, shape: str = "spheres"):
+    """The search coordinate of ``cause``'s baseline value, or None where the baseline model
+    has no value on its axis (an instantaneous scan: the baseline integrates)."""
+    if is_run_cause(cause):
+        ax = data.run_axes.get(cause, {})
+        return node(ax[shape][0]) if shape in ax else None
+    jc = JOINT_CAUSES[cause]
+    if jc.categorical:
+        return shape if cause == "shape" else jc.baseline
+    return None if jc.baseline is None else _x(jc.baseline)
+
+
+def located(fitres: JointFit, cause: str, baseline=None) -> bool:
+    """Whether the data locate ``cause`` in ``fitres`` away from its baseline: its search is
+    not open at both ends, and its profile chi^2 at the baseline value (others refitted) is
+    at least 3.84 above the minimum -- the 95 % likelihood-ratio test of the cause against
+    the baseline, the bound that closes a search."""
+    if fitres.closed.get(cause) == "open at both ends":
+        return False
+    prof = fitres.profiles.get(cause, {})
+    if baseline is None or not prof:
+        return True
+    if isinstance(baseline, str) or is_discrete(cause):
+        at = prof.get(baseline)
+    else:
+        xs = np.array(list(prof))
+        at = prof[xs[np.argmin(np.abs(xs - baseline))].item()]
+    return at is None or at - min(prof.values()) >= CHI2_95
 
 
 def _ci(x) -> list[float]:

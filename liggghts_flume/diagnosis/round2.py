@@ -253,6 +253,11 @@ def _selection_lines(path: list, steps: list, selected: list) -> list[str]:
                      f"[{s['heldout_ci'][0]:.3f}, {s['heldout_ci'][1]:.3f}] | "
                      f"{s['gain']:.3f} [{s['gain_ci'][0]:.3f}, {s['gain_ci'][1]:.3f}] | "
                      f"{'yes' if s['kept'] else 'no'} | {', '.join(s['ties']) or '-'} |")
+    for s in steps:
+        if s.get("not_located"):
+            lines.append(f"\nStep {s['step']} passed over {', '.join(s['not_located'])}: "
+                         "the joint fit does not tell it from its baseline (profile chi² "
+                         "within 3.84 at the baseline value, or open at both range ends).")
     lines += ["", "Selected:" if selected else
               "Selected: nothing (no cause's gain has an interval above 0)."]
     for s in selected:
