@@ -52,6 +52,43 @@ def test_eq19_against_a_sphere_drop_without_no_tension(store):
 
 
 @pytest.mark.liggghts
+def test_a_drop_that_loses_a_stone_is_retried_at_the_flumes_finer_step(store, monkeypatch):
+    """The calibration's drop sweep takes the flume's one lost-stone retry: LIGGGHTS'
+    failure is stood in for at the default step (the real one, 24-sphere clumps at damping
+    0.685, takes a 120-clump drop); the retry at 30 steps a contact is a real drop, and its
+    row says the step it ran at."""
+    from liggghts_flume.calibration import pool
+    from liggghts_flume.errors import StonesLost
+    from liggghts_flume.experiments.retry import RETRY_TIMESTEP_SAFETY
+
+    real, calls = pool.run_drop, []
+
+    def losing_at_the_default_step(test, **kw):
+        calls.append(test.base_contact.timestep_safety)
+        if test.base_contact.timestep_safety < RETRY_TIMESTEP_SAFETY:
+            raise StonesLost("LIGGGHTS failed (exit code 1)", None,
+                             "ERROR: Lost atoms: original 12 current 11")
+        return real(test, **kw)
+
+    monkeypatch.setattr(pool, "run_drop", losing_at_the_default_step)
+    test = DropTest(shape="spheres", damping_ratio=0.3, n_orientations=1)
+    row = pool.drop_point((test, store.root))
+    assert calls == [10.0, RETRY_TIMESTEP_SAFETY]
+    assert row["timestep_safety"] == RETRY_TIMESTEP_SAFETY and row["n_drops"] == 12
+    assert 0.0 < row["cor"] < 1.0
+    calls.clear()                      # a retry that loses a stone too is the sweep's error
+
+    def always_losing(test, **kw):
+        calls.append(test.base_contact.timestep_safety)
+        raise StonesLost("LIGGGHTS failed (exit code 1)", None, "ERROR: Lost atoms")
+
+    monkeypatch.setattr(pool, "run_drop", always_losing)
+    with pytest.raises(StonesLost):
+        pool.drop_point((test.replace(damping_ratio=0.31), store.root))
+    assert calls == [10.0, RETRY_TIMESTEP_SAFETY]
+
+
+@pytest.mark.liggghts
 def test_no_tension_raises_the_sphere_rebound_above_its_input(store):
     beta = damping_ratio_from_cor(0.30)
     test = DropTest(shape="spheres", damping_ratio=beta, no_tension=True, n_orientations=1,

@@ -3,11 +3,13 @@ sweep table), run by the project's one pool (``liggghts_flume.pool.run_parallel`
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from datetime import datetime, timezone
 
-from ..errors import NotMeasurable, SolverFailed
+from ..errors import NotMeasurable, SolverFailed, StonesLost
 from ..experiments.drop import run_drop
+from ..experiments.retry import RETRY_TIMESTEP_SAFETY
 from ..experiments.heap import measure_heap, run_heap
 from ..pool import default_workers, run_parallel  # noqa: F401  (re-exported)
 from ..runstore import RunStore
@@ -22,7 +24,19 @@ def drop_point(job) -> dict:
     """Worker: one drop run (from the store or run now) -> its row of the sweep table."""
     test, store_root = job
     t0 = _utc_now()
-    rec = run_drop(test, store=RunStore(store_root))
+    store = RunStore(store_root)
+    try:
+        rec = run_drop(test, store=store)
+    except StonesLost:
+        # the flume's one lost-stone retry (experiments/retry.py), for a drop: measured
+        # 2026-12-21, 24-sphere clumps at damping ratio 0.685 blew up at 10 steps per damped
+        # contact (vmax 36 m/s after impact: the damped contact lasts 1.37x longer, so the
+        # step grows, while a heavily damped contact needs a shorter one to stay stable)
+        if test.base_contact.timestep_safety >= RETRY_TIMESTEP_SAFETY:
+            raise
+        test = test.replace(base_contact=dataclasses.replace(
+            test.base_contact, timestep_safety=RETRY_TIMESTEP_SAFETY))
+        rec = run_drop(test, store=store)
     r = rec.manifest["rebound"]
     return {"shape": test.shape, "no_tension": test.no_tension, "mode": test.mode,
             "damping_ratio": test.damping_ratio, "restitution_input": test.cor_input,
@@ -31,6 +45,7 @@ def drop_point(job) -> dict:
             "cor_velocity_sd": r["cor_velocity_sd"],
             "rebounded_fraction": r["rebounded_fraction"],
             "h_impact_m": r["h_impact_mean_m"], "timestep_s": rec.manifest["timestep_s"],
+            "timestep_safety": test.base_contact.timestep_safety,
             "run_wallclock_s": rec.manifest["wallclock_s"],
             "cached": rec.manifest["created_utc"] <= t0, "run_dir": str(rec.path)}
 
