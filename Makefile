@@ -71,7 +71,8 @@ diagnose: install
 diagnose-rerun: install
 	$(FLUME) criticize --rerun --variant runout_friction=0.2,0.7,1.0,1.5 \
 	    --variant runout_restitution=0.06,0.5 --variant wall_pad_stiffness=0.03 \
-	    --variant contact_law=hertz --out results/diagnosis
+	    --variant contact_law=hertz --variant rolling_model=epsd3 \
+	    --variant clump_resolution=24 --out results/diagnosis
 
 ## recalibrate: model variants with a calibration of their own (contact law, clump resolution,
 ##              rolling model): calibrate each, then run the paper's 24 configurations
