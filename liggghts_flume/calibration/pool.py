@@ -9,8 +9,8 @@ from datetime import datetime, timezone
 
 from ..errors import NotMeasurable, SolverFailed, StonesLost
 from ..experiments.drop import run_drop
-from ..experiments.retry import RETRY_TIMESTEP_SAFETY
 from ..experiments.heap import measure_heap, run_heap
+from ..experiments.retry import RETRY_TIMESTEP_SAFETY
 from ..pool import default_workers, run_parallel  # noqa: F401  (re-exported)
 from ..runstore import RunStore
 

@@ -553,9 +553,9 @@ def forward_selection(data: CellData, candidates: list[str] | None = None, *,
         if not options:
             break
         options.sort(key=lambda o: o[1]["heldout"])
-        # a cause the data do not locate (its profile chi^2 within 3.84 of the minimum at both
-        # ends of its range) is no finding, whatever its held-out gain: its fold fits can
-        # land anywhere in the range, and a positive gain then is luck of the folds
+        # a cause the data do not tell from its baseline (see ``located``) is no finding,
+        # whatever its held-out gain: its fold fits can land anywhere its likelihood is flat,
+        # and a positive gain then is luck of the folds
         unlocated = [c for c, o in options
                      if not located(o["fit"], c, baseline_x(data, c, shape))]
         if len(unlocated) < len(options):
