@@ -651,8 +651,8 @@ def cmd_criticize(a) -> int:
             raise FlumeInputError(flag, getattr(a, flag[2:].replace("-", "_")),
                                   "only with --rerun (without it the features table is read)")
     if a.rerun:
-        from .diagnosis.variants import (ensure_runs, finished_flume_runs, parse_variants,
-                                         variant_scenarios)
+        from .diagnosis.variants import (ensure_runs, finished_flume_runs, one_run_per_scenario,
+                                         parse_variants, variant_scenarios)
 
         variants = parse_variants(a.variant)
         if not a.from_store:
@@ -664,7 +664,10 @@ def cmd_criticize(a) -> int:
                       if isinstance(r, Exception)]
             for label, err in failed:
                 print(f"flume: run failed, left out: {label}: {err}", file=sys.stderr)
-        runs = finished_flume_runs(a.store, paper_only=True)
+        runs, dropped = one_run_per_scenario(finished_flume_runs(a.store, paper_only=True))
+        for d, kept in dropped:
+            print(f"flume: {d.name} is {kept.name}'s scenario under an older deck digest: "
+                  "read once", file=sys.stderr)
         if not runs:
             raise ReadError(f"{a.store}: no finished flume runs to read")
         df = F.collect_features(runs, workers=a.workers, cache_dir=Path(a.store) / ".features")

@@ -249,3 +249,32 @@ def test_nothing_planted_gives_no_significant_discrepancy(diag_store, tmp_path):
     assert not rep["discrepancy_detected"] and rep["p_value"] >= 0.05
     assert rep["best_cause"] is None
     assert "No significant discrepancy" in (out / "report.md").read_text()
+
+
+def test_one_scenario_run_under_two_deck_digests_is_read_once(tmp_path):
+    """A store holding the same Scenario run before and after a change to the input-writing
+    code (same parameters but the deck digest) gives the criticism one run of it, the
+    current digest's; runs that differ in anything else are all kept."""
+    import json
+
+    from liggghts_flume.deck import templates_digest
+    from liggghts_flume.diagnosis.variants import one_run_per_scenario
+    from liggghts_flume.runstore import MANIFEST
+
+    def run(name, digest, seed, created):
+        d = tmp_path / name
+        d.mkdir()
+        params = {"experiment": "flume", "deck_templates": digest, "seed": seed}
+        (d / MANIFEST).write_text(json.dumps({"kind": "flume", "parameters": params,
+                                              "created_utc": created}))
+        return d
+
+    now = templates_digest("flume")
+    old1 = run("flume-old1", "0123456789abcdef", 1, "2026-12-21T14:00:00+00:00")
+    new1 = run("flume-new1", now, 1, "2026-12-21T10:00:00+00:00")    # current, though older
+    old2 = run("flume-old2", "0123456789abcdef", 2, "2026-12-21T14:00:00+00:00")
+    older2 = run("flume-older2", "fedcba9876543210", 2, "2026-12-20T14:00:00+00:00")
+    kept, dropped = one_run_per_scenario([old1, new1, old2, older2])
+    assert kept == [new1, old2]
+    assert sorted((a.name, b.name) for a, b in dropped) == [("flume-old1", "flume-new1"),
+                                                            ("flume-older2", "flume-old2")]

@@ -108,6 +108,30 @@ def finished_flume_runs(store_root: str = "runs", *, paper_only: bool = False) -
     return out
 
 
+def one_run_per_scenario(run_dirs: list[Path]) -> tuple[list[Path], list[tuple[Path, Path]]]:
+    """The runs with one run per scenario: runs whose parameters differ only in the deck
+    digest (``deck_templates``: the same Scenario run before and after a change to the code
+    that writes inputs) are one scenario, and counting both would double its seeds.  The run
+    of the current digest is kept, else the latest made.  Returns (kept, [(dropped, kept)])."""
+    from ..deck import templates_digest
+
+    current = templates_digest("flume")
+    groups: dict[str, list[tuple[dict, Path]]] = {}
+    for d in run_dirs:
+        m = json.loads((Path(d) / MANIFEST).read_text())
+        params = dict(m.get("parameters") or {})
+        params.pop("deck_templates", None)
+        groups.setdefault(json.dumps(params, sort_keys=True), []).append((m, Path(d)))
+    kept, dropped = [], []
+    for runs in groups.values():
+        runs.sort(key=lambda md: (md[0]["parameters"].get("deck_templates") == current,
+                                  md[0].get("created_utc", "")), reverse=True)
+        kept.append(runs[0][1])
+        dropped += [(d, runs[0][1]) for _, d in runs[1:]]
+    order = {Path(d): i for i, d in enumerate(run_dirs)}
+    return sorted(kept, key=order.get), dropped
+
+
 def is_paper_setup(params: dict) -> bool:
     """A run of the paper's flume (any slope angle, wall offset and bed), whole cluster,
     default run control."""
