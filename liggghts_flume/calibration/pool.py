@@ -3,14 +3,13 @@ sweep table), run by the project's one pool (``liggghts_flume.pool.run_parallel`
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from datetime import datetime, timezone
 
 from ..errors import NotMeasurable, SolverFailed, StonesLost
 from ..experiments.drop import run_drop
 from ..experiments.heap import measure_heap, run_heap
-from ..experiments.retry import RETRY_TIMESTEP_SAFETY
+from ..experiments.retry import retry_contact
 from ..pool import default_workers, run_parallel  # noqa: F401  (re-exported)
 from ..runstore import RunStore
 
@@ -32,10 +31,10 @@ def drop_point(job) -> dict:
         # 2026-12-21, 24-sphere clumps at damping ratio 0.685 blew up at 10 steps per damped
         # contact (vmax 36 m/s after impact: the damped contact lasts 1.37x longer, so the
         # step grows, while a heavily damped contact needs a shorter one to stay stable)
-        if test.base_contact.timestep_safety >= RETRY_TIMESTEP_SAFETY:
+        finer = retry_contact(test.base_contact)
+        if finer is None:
             raise
-        test = test.replace(base_contact=dataclasses.replace(
-            test.base_contact, timestep_safety=RETRY_TIMESTEP_SAFETY))
+        test = test.replace(base_contact=finer)
         rec = run_drop(test, store=store)
     r = rec.manifest["rebound"]
     return {"shape": test.shape, "no_tension": test.no_tension, "mode": test.mode,

@@ -27,12 +27,18 @@ def run_path(scenario: Scenario, store: RunStore) -> Path:
 RETRY_TIMESTEP_SAFETY = 30.0
 
 
+def retry_contact(contact):
+    """The finer-step ContactModel a lost-stone run is retried with, or None if it already
+    is at the retry's step (a flume run's and a calibration drop's: one rule)."""
+    if contact.timestep_safety >= RETRY_TIMESTEP_SAFETY:
+        return None
+    return replace(contact, timestep_safety=RETRY_TIMESTEP_SAFETY)
+
+
 def retry_scenario(scenario: Scenario) -> Scenario | None:
     """The finer-step Scenario a lost-stone run is retried with, or None if it already is."""
-    if scenario.contact_model.timestep_safety >= RETRY_TIMESTEP_SAFETY:
-        return None
-    return scenario.replace(contact=replace(scenario.contact_model,
-                                            timestep_safety=RETRY_TIMESTEP_SAFETY))
+    contact = retry_contact(scenario.contact_model)
+    return None if contact is None else scenario.replace(contact=contact)
 
 
 def finished_run(scenario: Scenario, store: RunStore) -> Path | None:
