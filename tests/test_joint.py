@@ -8,6 +8,7 @@ cause when nothing is planted.
 """
 
 import math
+import os
 import random
 
 import numpy as np
@@ -212,8 +213,9 @@ def _with_law_variant(feats, t, meas_path, planted, rng, shape=None, shape_shift
 
 def _planted_choice(tmp_path, label, **variant):
     """A fresh seed, a planted pad window and the cell data of a re-calibrated choice's
-    variant runs (``variant``: ``_with_law_variant``'s options) measured with that window."""
-    seed = random.SystemRandom().randrange(10 ** 6)
+    variant runs (``variant``: ``_with_law_variant``'s options) measured with that window.
+    ``FLUME_REPLAY_SEED=<printed seed>`` replays a run."""
+    seed = int(os.environ.get("FLUME_REPLAY_SEED") or random.SystemRandom().randrange(10 ** 6))
     rng = np.random.default_rng(seed)
     planted = {"sensor_window": math.exp(random.Random(seed).uniform(math.log(0.03),
                                                                       math.log(0.3)))}
@@ -362,7 +364,8 @@ def test_a_planted_run_cause_and_a_pad_window_are_both_selected(tmp_path):
     # the planted pair comes first; a third cause may follow: in 1 of 42 draws (2026-12-21,
     # seed 197480) the capacity was kept third with a gain of 0.012 [0.003, 0.020] and an
     # interval over its whole range [100, 3000] kPa (docs/criticism.md)
-    first_two = [s["added"] for s in sel["steps"][:2] if s["kept"]]
+    first_two = [c for s in sel["steps"] if s["kept"]
+                 for c in s.get("added_causes", [s["added"]])][:2]
     assert set(first_two) == {"sensor_window", "runout_friction"}, sel["steps"]
     # estimates of the final joint fit, as reported
     chosen = {s["cause"]: s for s in sel["selected"]}
@@ -375,10 +378,10 @@ def test_a_planted_run_cause_and_a_pad_window_are_both_selected(tmp_path):
 def _assert_kept_causes_are_told_from_their_baseline(data, sel):
     """Every kept cause's profile chi^2 at its baseline value, in the final joint fit, is
     3.84 or more above the minimum; a cause passed over as not located is never kept."""
-    final = joint.fit(data, joint.Model(tuple(sel["final_model"])))
+    final = joint.fit(data, joint.Model(tuple(sel["final_model"]), shape=sel["shape"]))
     for s in sel["selected"]:
         prof = final.profiles[s["cause"]]
-        b = joint.baseline_x(data, s["cause"])
+        b = joint.baseline_x(data, s["cause"], sel["shape"])
         if b is None:
             continue
         at = prof[min(prof, key=lambda x: abs(x - b))] if not isinstance(b, str) else prof[b]
@@ -413,3 +416,24 @@ def test_a_cause_is_located_only_when_its_baseline_is_excluded_and_its_search_no
     law["hooke"] = 11.0
     assert joint.located(_fit_with_profile("contact_law", law, "categorical"), "contact_law",
                          "hooke")
+
+
+def test_two_causes_that_mask_each_other_are_kept_as_a_pair(tmp_path, monkeypatch):
+    """The CI failure of 2026-12-21 (seed 897826, 24-sphere clumps planted with a 31 ms pad
+    window): each cause alone left the other's effect in the residuals, so the best single
+    (clump_resolution, held out 0.724 from 0.967) had a gain of 0.243 [-0.027, 0.489] and the
+    selection stopped with nothing; together the two are held out at 0.255.  The lookahead
+    keeps the pair only because it beats each of them alone."""
+    monkeypatch.setenv("FLUME_REPLAY_SEED", "897826")
+    seed, planted, data = _planted_choice(tmp_path, "clump_resolution 24", shape="clumps",
+                                          shape_shift=-0.6, columns=(("spheres_per_clump", 24),))
+    sel = joint.forward_selection(data, ["sensor_window", "sensor_capacity", "clump_resolution"],
+                                  seed=seed, shape="clumps")
+    single, pair = sel["steps"][:2]
+    assert not single["kept"] and single["gain_ci"][0] <= 0
+    assert pair["lookahead"] and pair["kept"]
+    assert set(pair["added_causes"]) == {"sensor_window", "clump_resolution"}
+    assert pair["gain_ci"][0] > 0 and min(pair["gain_over_single_ci_low"].values()) > 0
+    assert pair["heldout_log_rmse"] < single["heldout_log_rmse"]
+    assert {s["cause"] for s in sel["selected"]} == {"sensor_window", "clump_resolution"}
+    _assert_kept_causes_are_told_from_their_baseline(data, sel)

@@ -19,7 +19,9 @@ it if the bootstrap interval of the gain excludes 0, and stop at three causes or
 gain whose interval includes 0.  A candidate whose search is open at both ends of its range in
 the joint refit, or whose profile chi^2 at its baseline value is within 3.84 of the minimum
 (the data do not tell it from the baseline), is passed over at that step and listed as not
-located, whatever its held-out gain.  The bootstrap is paired: the cells are resampled within folds
+located, whatever its held-out gain.  When no single cause is kept, a lookahead tries pairs of
+the best single options (``_pair_step``): two causes that mask each other are kept together if
+the pair's gain excludes 0 and the pair beats each of them alone.  The bootstrap is paired: the cells are resampled within folds
 and both models' held-out residuals are scored on the same resample (the held-out fits are not
 repeated per resample: a refit on a resample of 21 cells with up to three parameters swung
 the gain's interval below 0 for planted effects the full fit recovers).  A
@@ -576,13 +578,20 @@ def forward_selection(data: CellData, candidates: list[str] | None = None, *,
         tried.append(step)
         if gain_ci[0] <= 0.0 or name in unlocated:
             step["kept"] = False
-            break
-        step["kept"] = True
+            pair = None
+            if len(selected) + 2 <= max_causes:
+                pair = _pair_step(data, evaluate, current, chosen, options, shape,
+                                  len(selected) + 1, step)
+            if pair is None:
+                break
+            tried.append(pair)
+            step, best = pair, evaluate(tuple(pair["causes"]))
+        else:
+            step["kept"] = True
         path.append({"causes": step["causes"], "heldout_log_rmse": best["heldout"],
-                     "heldout_ci": step["heldout_ci"], "chi2": best["chi2"] if "chi2" in best
-                     else best["fit"].chi2_min})
+                     "heldout_ci": step["heldout_ci"], "chi2": best["fit"].chi2_min})
         current = best
-        selected.append({"cause": name})
+        selected.extend({"cause": c} for c in step["causes"][len(chosen):])
     final = current["fit"]
     sel = [{"cause": s["cause"], "estimate": final.estimate[s["cause"]],
             "ci": final.ci.get(s["cause"]), "search": final.closed[s["cause"]]}
@@ -590,6 +599,49 @@ def forward_selection(data: CellData, candidates: list[str] | None = None, *,
     return {"shape": shape, "path": path, "steps": tried, "selected": sel,
             "final_model": list(final.model.causes), "final_fit": final,
             "final_residuals": current["residuals"], "n_boot": n_boot}
+
+
+PAIR_CANDIDATES = 4      # the lookahead pairs the best singles only: C(4, 2) = 6 joint refits
+
+
+def _pair_step(data: CellData, evaluate, current: dict, chosen: tuple, options: list,
+               shape: str, number: int, failed: dict) -> dict | None:
+    """The lookahead when no single cause is kept: two causes that each mask the other (each
+    alone leaves the other's effect in the residuals, so neither single gain clears 0) are
+    added together if the pair's gain over the current model excludes 0, each member is
+    located in the pair's fit, and the pair beats each member alone (its gain over either
+    single excludes 0, so neither rides along).  Only pairs of the best single options that
+    lowered the held-out error on their own are tried: a masked cause still helps alone.
+    The pairs tried are listed in the ``failed`` single step (``pairs_tried``)."""
+    singles = [(c, o) for c, o in options if o["heldout"] < current["heldout"]][:PAIR_CANDIDATES]
+    found, failed["pairs_tried"] = [], []
+    for (a, oa), (b, ob) in itertools.combinations(singles, 2):
+        try:
+            both = evaluate(chosen + (a, b))
+        except FlumeInputError:
+            continue              # one axis (two frame formations, two re-calibrated choices)
+        if not all(located(both["fit"], c, baseline_x(data, c, shape)) for c in (a, b)):
+            continue
+        gain_ci = _ci(current["boot"] - both["boot"])
+        over_single = [_ci(o["boot"] - both["boot"])[0] for o in (oa, ob)]
+        failed["pairs_tried"].append({"causes": [a, b], "heldout_log_rmse": both["heldout"],
+                                      "gain_ci": gain_ci, "gain_over_single_ci_low":
+                                      dict(zip((a, b), over_single))})
+        if gain_ci[0] > 0.0 and min(over_single) > 0.0:
+            found.append((both["heldout"], a, b, both, gain_ci, over_single))
+    if not found:
+        return None
+    _, a, b, both, gain_ci, over_single = min(found, key=lambda f: f[0])
+    return {"step": number, "added": f"{a} + {b}", "added_causes": [a, b], "lookahead": True,
+            "causes": list(chosen + (a, b)), "heldout_log_rmse": both["heldout"],
+            "heldout_ci": _ci(both["boot"]), "gain": current["heldout"] - both["heldout"],
+            "gain_ci": gain_ci, "gain_over_single_ci_low": dict(zip((a, b), over_single)),
+            "chi2": both["fit"].chi2_min, "ties": [], "not_located": [],
+            "estimates": both["fit"].estimate, "cis": both["fit"].ci,
+            "closed": both["fit"].closed, "fold_fits": both["fold_fits"],
+            "others": [{"cause": f"{x} + {y}", "heldout_log_rmse": h}
+                       for h, x, y, *_ in sorted(found, key=lambda f: f[0])],
+            "kept": True}
 
 
 def baseline_x(data: CellData, cause: str, shape: str = "spheres"):

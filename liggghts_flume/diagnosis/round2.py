@@ -258,6 +258,13 @@ def _selection_lines(path: list, steps: list, selected: list) -> list[str]:
             lines.append(f"\nStep {s['step']} passed over {', '.join(s['not_located'])}: "
                          "the joint fit does not tell it from its baseline (profile chi² "
                          "within 3.84 at the baseline value, or open at both range ends).")
+    for s in steps:
+        if s.get("lookahead"):
+            over = ", ".join(f"{c} {v:.3f}" for c, v in s["gain_over_single_ci_low"].items())
+            lines.append(f"\nStep {s['step']} added a pair: no single cause was kept, and "
+                         f"{s['added']} together beat the model before them and each of the "
+                         f"two alone (lower 95 % bound of the gain over the other alone: "
+                         f"{over}).")
     lines += ["", "Selected:" if selected else
               "Selected: nothing (no cause's gain has an interval above 0)."]
     for s in selected:
