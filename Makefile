@@ -102,9 +102,9 @@ calibrate: install
 campaign: install
 	$(FLUME) campaign --out results/campaign
 
-## campaign-extended: the same grid with the adopted model (inputs/models/extended-v1.toml)
+## campaign-extended: the same grid with the adopted model (inputs/models/extended-v2.toml)
 campaign-extended: install
-	$(FLUME) campaign --model extended-v1 --out results/campaign-extended
+	$(FLUME) campaign --model extended-v2 --out results/campaign-extended
 
 ## worked-example: docs/worked-example.md -- a 1.0 m barrier 0.5-2.0 m below a 40 deg slope, a
 ##                 50 kg cluster of 200 spheres, 3 seeds (12 runs) -> results/worked-example/

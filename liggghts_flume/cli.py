@@ -72,7 +72,7 @@ def _scenario_args(p: argparse.ArgumentParser, parts=("flume", "stones", "run"))
     g.add_argument("--store", default="runs", help="directory of run directories (default runs)")
     g.add_argument("--model", default="baseline",
                    help="baseline (calibrated contact, assumed pads) or an adopted model: a name "
-                        "in inputs/models (e.g. extended-v1) or a .toml file")
+                        "in inputs/models (e.g. extended-v2) or a .toml file")
     g.add_argument("--export", action="store_true",
                    help="also write the ParaView time series (RUN_DIR/paraview)")
 
@@ -579,8 +579,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("adopt", help="write a criticism's selected causes as a named model "
                        "(inputs/models/NAME.toml) with their provenance")
     p.add_argument("--report", default="results/diagnosis/report.json")
-    p.add_argument("--name", default="extended-v1")
-    p.add_argument("--version", type=int, default=1)
+    p.add_argument("--name", default=None,
+                   help="default: the next free extended-vN in inputs/models")
+    p.add_argument("--version", type=int, default=None,
+                   help="default: N of the name's -vN, else 1")
     p.add_argument("--out", default=None, help="file (default inputs/models/NAME.toml)")
     p.set_defaults(func=cmd_adopt, outputs={"out": "file"})
 
@@ -620,8 +622,15 @@ def cmd_export(a) -> int:
     return 0
 
 
+def _version_of(name: str) -> int:
+    import re
+
+    m = re.search(r"-v(\d+)$", name)
+    return int(m.group(1)) if m else 1
+
+
 def cmd_adopt(a) -> int:
-    from .models import MODEL_DIR, load_model, model_toml
+    from .models import MODEL_DIR, load_model, model_toml, next_model_name
 
     path = Path(a.report)
     if not path.exists():
@@ -632,9 +641,16 @@ def cmd_adopt(a) -> int:
         raise ReadError(f"{path}: not JSON ({exc})") from None
     if not report.get("selected"):
         raise FlumeInputError("report", str(path), "a report that selected at least one cause")
-    out = Path(a.out) if a.out else MODEL_DIR / f"{a.name}.toml"
+    name = a.name or next_model_name()
+    version = a.version if a.version is not None else _version_of(name)
+    out = Path(a.out) if a.out else MODEL_DIR / f"{name}.toml"
+    text = model_toml(name, version, report, str(path))
+    if out.exists() and out.read_text() != text:
+        # an adopted model is a record other runs, charts and scenario files refer to
+        raise FlumeInputError("name", name, f"a name no adopted model has: {out} exists and "
+                              f"differs (the next free name is {next_model_name()})")
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(model_toml(a.name, a.version, report, str(path)))
+    out.write_text(text)
     model = load_model(out)                       # what was written reads back valid
     print(f"model {model.label()} -> {out}: contact {model.contact or '-'}; pads: "
           f"{model.pad.describe()}" + (f"; shape {model.shape}" if model.shape else ""))

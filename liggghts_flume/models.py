@@ -163,6 +163,15 @@ def model_from_selection(selected: list[dict]) -> tuple[dict, dict, str | None]:
     return contact, pad, shape
 
 
+def next_model_name(prefix: str = "extended-v", directory: Path | None = None) -> str:
+    """The first ``extended-vN`` with no file in ``directory`` (default inputs/models)."""
+    directory = MODEL_DIR if directory is None else Path(directory)
+    n = 1
+    while (directory / f"{prefix}{n}.toml").exists():
+        n += 1
+    return f"{prefix}{n}"
+
+
 def model_toml(name: str, version: int, report: dict, report_path: str) -> str:
     """The model file's text: every value from the report's selection, with its provenance."""
     contact, pad, shape = model_from_selection(report["selected"])

@@ -449,7 +449,7 @@ spheres_per_clump = 12   # clump resolution
 
 [contact]
 base = "calibrated"      # "calibrated" (inputs/calibrated.toml, for the shape) or "table6"
-model = "baseline"       # "baseline", an adopted model ("extended-v1": inputs/models/), or a
+model = "baseline"       # "baseline", an adopted model ("extended-v2": inputs/models/), or a
                          # model .toml: its contact changes and its pad (sensor) model
 # file = "contact.toml"  # a TOML of ContactModel fields applied on top of base
 # friction = 0.38        # ... and any ContactModel field (liggghts_flume/contact.py) here

@@ -62,3 +62,30 @@ def test_unknown_model_names_list_the_known_ones_and_broken_files_are_read_error
     path.write_text("[contact\n")
     with pytest.raises(ReadError, match="not a model file"):
         load_model(path)
+
+
+def test_adopt_never_overwrites_an_adopted_model_and_names_the_next_free_one(tmp_path, capsys):
+    import json
+
+    from liggghts_flume import cli
+    from liggghts_flume.models import next_model_name
+
+    (tmp_path / "extended-v1.toml").write_text("x")
+    (tmp_path / "extended-v2.toml").write_text("x")
+    assert next_model_name(directory=tmp_path) == "extended-v3"
+    report = tmp_path / "report.json"
+    report.write_text(json.dumps(REPORT))
+    out = tmp_path / "mine.toml"
+    assert cli.main(["adopt", "--report", str(report), "--name", "mine-v4",
+                     "--out", str(out)]) == 0
+    assert load_model(out).version == 4
+    first = out.read_text()
+    # the same report again writes the same file: allowed, nothing changes
+    assert cli.main(["adopt", "--report", str(report), "--name", "mine-v4",
+                     "--out", str(out)]) == 0
+    other = dict(REPORT, selected=REPORT["selected"][:1])
+    report.write_text(json.dumps(other))
+    assert cli.main(["adopt", "--report", str(report), "--name", "mine-v4",
+                     "--out", str(out)]) == 2
+    assert "exists and differs" in capsys.readouterr().err
+    assert out.read_text() == first

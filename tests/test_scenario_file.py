@@ -47,12 +47,12 @@ def test_canonical_file_gives_back_the_same_run(tmp_path):
     text = default_file_text().replace('table1 = "C1"', 'table1 = "C1"\nname = "mine"\n'
                                        'n_stones = 40\nmass_kg = 6.0') \
         .replace('shape = "clumps"', 'shape = "spheres"') \
-        .replace('model = "baseline"', 'model = "extended-v1"\nfriction = 0.5')
+        .replace('model = "baseline"', 'model = "extended-v2"\nfriction = 0.5')
     sf = load_scenario_file(write(tmp_path, text))
     spec = sf.scenario.cluster
     assert isinstance(spec, ClusterSpec) and spec.n_stones == 40 and spec.mass_kg == 6.0
     assert sf.scenario.contact.friction == 0.5
-    assert sf.pad == load_model("extended-v1").pad
+    assert sf.pad == load_model("extended-v2").pad
     again = load_scenario_file(write(tmp_path, canonical_toml(sf), "again.toml"))
     assert key(again.scenario) == key(sf.scenario) != key(Scenario())
     assert again.pad == sf.pad
@@ -194,12 +194,15 @@ def test_a_bad_sweep_names_the_sweep_file_and_the_case(tmp_path, body, message):
 
 def test_the_error_band_is_read_from_the_criticism_report():
     per = json.loads(REPORT.read_text())["per_shape"]
-    ext = dataclasses_asdict(load_model("extended-v1").pad)
+    ext = dataclasses_asdict(load_model("extended-v2").pad)
     assert validation_band(ext, "spheres")["heldout_log_rmse"] == per["spheres"]["heldout_log_rmse"]
+    # extended-v1 (1.449 frames/s) was adopted from the criticism before Round 4: the
+    # committed report did not score its pad, so no error is claimed for it
+    assert validation_band(dataclasses_asdict(load_model("extended-v1").pad), "spheres") is None
     base = dataclasses_asdict(PadSettings())
     assert (validation_band(base, "clumps")["heldout_log_rmse"]
             == per["clumps"]["baseline"]["heldout_log_rmse"])
-    # the clumps' refit chose another scan rate than extended-v1's: no measured error for it
+    # the clumps' refit chose another scan rate than extended-v2's: no measured error for it
     assert validation_band(ext, "clumps") is None
     assert validation_band(dataclasses_asdict(PadSettings(rate_hz=50.0)), "spheres") is None
 
