@@ -56,7 +56,7 @@ def _wait_for(cond, timeout_s, what):
 
 
 def _finished_rows(tmp_path) -> int:
-    path = tmp_path / "out" / "runs.csv"
+    path = tmp_path / "out" / "runs.in-progress.csv"      # runs.csv: only once all were tried
     return len(pd.read_csv(path)) if path.exists() else 0
 
 
@@ -104,7 +104,12 @@ def test_sigterm_stops_everything_and_the_resume_reuses_what_finished(tmp_path):
     store = tmp_path / "runs"
     assert not [p for p in store.iterdir() if p.name.startswith(".tmp-")]   # nothing half-made
     assert len([p for p in store.iterdir() if p.name.startswith("flume-")]) == 1
+    # the killed campaign's table is marked unfinished: no runs.csv, the row so far aside
+    out = tmp_path / "out"
+    assert not (out / "runs.csv").exists() and _finished_rows(tmp_path) == 1
     assert _resume(tmp_path) == {"computed": 2, "reused": 1}
+    assert len(pd.read_csv(out / "runs.csv")) == 3
+    assert not (out / "runs.in-progress.csv").exists()
 
 
 def test_ctrl_c_in_a_terminal_stops_everything(tmp_path):

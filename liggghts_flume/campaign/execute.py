@@ -13,8 +13,10 @@ row.  Both executors call exactly this function:
 
 Resumability is the run store's: a run directory is named by the hash of its parameters,
 written as ``.tmp-*`` and renamed only when LIGGGHTS finished and its checks passed.  A killed
-campaign loses at most the runs in flight; re-running it reuses every finished run.  runs.csv
-is rewritten (atomically) after every finished run; summary.csv and metrics.json at the end.
+campaign loses at most the runs in flight; re-running it reuses every finished run.  The rows
+so far are rewritten (atomically) to runs.in-progress.csv after every finished run; runs.csv,
+summary.csv and metrics.json at the end, when the in-progress file goes (a runs.csv that is
+there is a finished table).
 """
 
 from __future__ import annotations
@@ -38,7 +40,7 @@ from ..pool import LocalPool, Outcome  # noqa: F401  (the one local pool: pool.p
 from ..runstore import RunStore
 from ..scenario import Scenario
 from .grid import scenario_keys, spread_settle_groups
-from .results import runs_table, write_csv_atomic, write_results
+from .results import finish_in_progress, runs_table, write_in_progress, write_results
 
 
 def failure_record(key: dict, err: BaseException) -> dict:
@@ -261,7 +263,7 @@ def run_campaign(scenarios: Sequence[Scenario], *, out: Path | str = "results/ca
                 row = dict(row, run_dir=_display_path(row["run_dir"]))
                 rows.append(row)
                 n_computed += row["created_utc"] >= started_utc
-                write_csv_atomic(runs_table(rows), out / "runs.csv")
+                write_in_progress(runs_table(rows), out)
             if bar is not None:
                 done = len(rows) + len(failures)
                 timed = [r["wallclock_s"] for r in rows if r["created_utc"] >= started_utc]
@@ -272,7 +274,7 @@ def run_campaign(scenarios: Sequence[Scenario], *, out: Path | str = "results/ca
                                         f"on {workers} worker(s)", refresh=False)
                 bar.update(1)
     except Interrupted as err:
-        # what finished is in runs.csv and the store; the caller says how to resume
+        # what finished is in runs.in-progress.csv and the store; the caller says how to resume
         err.finished, err.total = len(rows), len(scenarios)
         raise
     finally:
@@ -286,6 +288,7 @@ def run_campaign(scenarios: Sequence[Scenario], *, out: Path | str = "results/ca
     failed = [failure_record(k, e) for k, e in failures]
     paths = (write_results(runs, out, grid_name=grid_name, failed=failed, extra=extra_metrics)
              if rows else {})
+    finish_in_progress(out)
     end = time.monotonic()
     if rows:
         paths["timing"] = write_timing(out, runs, started_utc=started_utc, workers=workers,

@@ -60,6 +60,20 @@ PAPER_CELLS_NOTE = ("C1 wall cells with PFC3D clump values in the paper's text; 
 write_csv_atomic = write_csv
 write_json_atomic = write_json
 
+IN_PROGRESS_CSV = "runs.in-progress.csv"   # the rows so far of a campaign or sweep still running
+
+
+def write_in_progress(table, out: Path) -> Path:
+    """The rows of the runs finished so far, in OUT/runs.in-progress.csv: ``runs.csv`` is only
+    written when every run has been tried, so a table that is there is a finished one (a
+    killed campaign leaves the previous runs.csv, if any, and this file)."""
+    return write_csv_atomic(table, Path(out) / IN_PROGRESS_CSV)
+
+
+def finish_in_progress(out: Path) -> None:
+    """Remove OUT/runs.in-progress.csv once runs.csv has been written."""
+    (Path(out) / IN_PROGRESS_CSV).unlink(missing_ok=True)
+
 
 # --- one run ----------------------------------------------------------------------------
 

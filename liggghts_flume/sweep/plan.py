@@ -17,7 +17,8 @@ Every case and seed is a scenario file's document with the values put in, valida
 file (errors name the sweep file, the case and the key).  The runs go through the campaign's
 executors (:mod:`..campaign.execute`); a finished run is never recomputed, so a killed sweep
 resumes where it stopped.  ``runs.csv`` (one row per run: the varied values, the seed and
-:func:`.rows.sweep_row`) is rewritten atomically after every finished run.
+:func:`.rows.sweep_row`) is written when every run was tried, with sweep.json; the rows so far
+are in runs.in-progress.csv while it runs.
 """
 
 from __future__ import annotations
@@ -36,7 +37,8 @@ from pathlib import Path
 import pandas as pd
 
 from ..campaign.execute import DaskExecutor, LocalPool
-from ..campaign.results import write_csv_atomic, write_json_atomic
+from ..campaign.results import (finish_in_progress, write_csv_atomic, write_in_progress,
+                                write_json_atomic)
 from ..errors import FlumeInputError, ReadError, RunsFailed, check_choice, check_int
 from ..runstore import RunStore
 from ..scenario_file import SECTIONS, ScenarioFile, canonical_toml, read_toml, scenario_from_dict
@@ -182,8 +184,6 @@ def run_sweep(plan: SweepPlan, out: Path | str, *, store: Path | str | None = No
     out.mkdir(parents=True, exist_ok=True)
     store_root = str(Path(store or plan.run.get("store", "runs")).resolve())
     executor = executor or executor_for(plan)
-    (out / "sweep.toml").write_text(plan.text)
-    (out / "base-scenario.toml").write_text(canonical_toml(plan.base))
     started = datetime.now(timezone.utc).isoformat(timespec="seconds")
     t0 = time.monotonic()
     rows, failures = [], []
@@ -206,9 +206,13 @@ def run_sweep(plan: SweepPlan, out: Path | str, *, store: Path | str | None = No
             rows.append({"case": case.index, **case.values, "seed": case.seed,
                          "shape": case.scenario_file.scenario.shape,
                          **dict(row, run_dir=_display_path(row["run_dir"]))})
-        write_csv_atomic(_table(rows, plan), out / "runs.csv")
+        write_in_progress(_table(rows, plan), out)
     if bar is not None:
         bar.close()
+    # the sweep's files together, once every run was tried: a runs.csv there is a finished one
+    (out / "sweep.toml").write_text(plan.text)
+    (out / "base-scenario.toml").write_text(canonical_toml(plan.base))
+    write_csv_atomic(_table(rows, plan), out / "runs.csv")
     wall = time.monotonic() - t0
     computed = sum(r["created_utc"] >= started for r in rows)
     facts = {"sweep_file": str(plan.path), "cases": len(plan.cases) // len(plan.seeds),
@@ -222,6 +226,7 @@ def run_sweep(plan: SweepPlan, out: Path | str, *, store: Path | str | None = No
              "shape": plan.base.scenario.shape, "started_utc": started,
              "store": store_root}
     write_json_atomic(facts, out / "sweep.json")
+    finish_in_progress(out)
     if failures:
         raise RunsFailed(f"{len(failures)} of {len(plan.cases)} runs failed (the others' rows "
                          f"in {out / 'runs.csv'}):\n"
