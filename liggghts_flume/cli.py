@@ -692,11 +692,11 @@ def cmd_criticize(a) -> int:
     elif a.merge_store:
         import pandas as pd
 
-        from .diagnosis.variants import finished_flume_runs
+        from .diagnosis.variants import finished_flume_runs, scenarios_not_in
 
         df = F.read_features(a.features)
-        new = [r for r in finished_flume_runs(a.merge_store, paper_only=True)
-               if _run_key(r) not in set(df["run_key"])]
+        new = scenarios_not_in(finished_flume_runs(a.merge_store, paper_only=True),
+                               set(df["run_key"]))
         n_new = 0
         if new:
             add = F.collect_features(new, workers=a.workers,
@@ -722,10 +722,6 @@ def cmd_recalibrate(a) -> int:
     argv = list(a.names) + ["--store", a.store] + (["--workers", str(a.workers)]
                                                    if a.workers else [])
     return main(argv + (["--calibrate-only"] if a.calibrate_only else []))
-
-
-def _run_key(run_dir: Path) -> str:
-    return json.loads((Path(run_dir) / "manifest.json").read_text())["key"]
 
 
 def cmd_synthesize(a) -> int:

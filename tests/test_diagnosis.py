@@ -278,3 +278,29 @@ def test_one_scenario_run_under_two_deck_digests_is_read_once(tmp_path):
     assert kept == [new1, old2]
     assert sorted((a.name, b.name) for a, b in dropped) == [("flume-old1", "flume-new1"),
                                                             ("flume-older2", "flume-old2")]
+
+
+def test_a_features_table_lacks_only_scenarios_none_of_whose_runs_it_holds(tmp_path):
+    """``--merge-store`` computes features of a scenario only when the table holds no run of
+    it: a scenario re-run under a newer deck digest (the table has the old run's key) is not
+    read again; a new scenario is, once."""
+    import json
+
+    from liggghts_flume.deck import templates_digest
+    from liggghts_flume.diagnosis.variants import scenarios_not_in
+    from liggghts_flume.runstore import MANIFEST
+
+    def run(name, digest, seed):
+        d = tmp_path / name
+        d.mkdir()
+        params = {"experiment": "flume", "deck_templates": digest, "seed": seed}
+        (d / MANIFEST).write_text(json.dumps({"kind": "flume", "key": name, "parameters": params,
+                                              "created_utc": "2026-12-21T10:00:00+00:00"}))
+        return d
+
+    now = templates_digest("flume")
+    old1, new1 = run("flume-old1", "0123456789abcdef", 1), run("flume-new1", now, 1)
+    new2 = run("flume-new2", now, 2)
+    old3 = run("flume-old3", "0123456789abcdef", 3)
+    assert scenarios_not_in([old1, new1, new2, old3], {"flume-old1", "flume-old3"}) == [new2]
+    assert scenarios_not_in([old1, new1, new2], set()) == [new1, new2]

@@ -132,6 +132,19 @@ def one_run_per_scenario(run_dirs: list[Path]) -> tuple[list[Path], list[tuple[P
     return sorted(kept, key=order.get), dropped
 
 
+def scenarios_not_in(run_dirs: list[Path], keys: set[str]) -> list[Path]:
+    """One run per scenario (``one_run_per_scenario``) of the scenarios none of whose runs has
+    a key in ``keys``: what a features table of those keys lacks.  A scenario re-run under a
+    newer deck digest is the same scenario, so its features are not computed again."""
+    kept, dropped = one_run_per_scenario(run_dirs)
+    seen = {kept_d for d, kept_d in dropped if _key(d) in keys}
+    return [d for d in kept if _key(d) not in keys and d not in seen]
+
+
+def _key(run_dir: Path) -> str:
+    return json.loads((Path(run_dir) / MANIFEST).read_text())["key"]
+
+
 def is_paper_setup(params: dict) -> bool:
     """A run of the paper's flume (any slope angle, wall offset and bed), whole cluster,
     default run control."""
