@@ -304,3 +304,22 @@ def test_a_features_table_lacks_only_scenarios_none_of_whose_runs_it_holds(tmp_p
     old3 = run("flume-old3", "0123456789abcdef", 3)
     assert scenarios_not_in([old1, new1, new2, old3], {"flume-old1", "flume-old3"}) == [new2]
     assert scenarios_not_in([old1, new1, new2], set()) == [new1, new2]
+
+
+def test_a_recalibrated_variant_carries_its_heap_calibration_and_whether_it_hit_the_target():
+    from liggghts_flume.calibrated import read_calibrated
+    from liggghts_flume.diagnosis.recalibrations import RECALIBRATIONS
+    from liggghts_flume.diagnosis.round2 import heap_calibration
+
+    base = heap_calibration("contact_law", "hooke", "spheres", baseline=True)
+    heap = read_calibrated()["spheres"]["heap"]
+    assert base["rolling_friction"] == heap["rolling_friction"]
+    assert base["within_tolerance"] == heap["within_tolerance"]
+    for rec in RECALIBRATIONS:
+        got = heap_calibration(rec.cause, rec.value, rec.shapes[0], baseline=False)
+        want = read_calibrated(rec.path).get(rec.shapes[0], {}).get("heap")
+        assert (got is None) == (not want)
+        if want:
+            assert got["repose_deg"] == want["simulated_repose_deg"]
+            assert got["within_tolerance"] == want.get("within_tolerance")
+    assert heap_calibration("rolling_model", "nosuch", "clumps", baseline=False) is None

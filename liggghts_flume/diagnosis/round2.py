@@ -204,8 +204,32 @@ def variant_effects(data, pad_causes: tuple = ()) -> list[dict]:
                         "log_rmse_30deg": joint.rms(res[at30]),
                         "mean_log_ratio_30deg": float(np.mean(-res[at30])),
                         "wall_30deg_unreached": int(np.sum(np.exp(mu[k][wall30]) < UNREACHED_N)),
-                        "wall_30deg_cells": int(wall30.sum())})
+                        "wall_30deg_cells": int(wall30.sum()),
+                        "heap_calibration": heap_calibration(cause, v, shape, baseline=v == bv)})
     return out
+
+
+def heap_calibration(cause: str, value, shape: str, *, baseline: bool) -> dict | None:
+    """The heap test a re-calibrated choice's runs stand on (its calibration file, or the
+    baseline's inputs/calibrated.toml): what was calibrated, at which value, the repose it
+    gave and whether that is within the tolerance of Table 5's angle -- a variant whose
+    calibration missed its target is a different model, and the report says so."""
+    from ..calibrated import read_calibrated
+    from .recalibrations import recalibration
+
+    try:
+        path = None if baseline else recalibration(cause, value).path
+    except FlumeInputError:
+        return None
+    heap = read_calibrated(path).get(shape, {}).get("heap")
+    if not heap:
+        return None
+    return {"calibrated": heap.get("calibrated"), "friction": heap.get("friction"),
+            "rolling_friction": heap.get("rolling_friction"),
+            "repose_deg": heap.get("simulated_repose_deg"),
+            "repose_sem_deg": heap.get("simulated_repose_sem_deg"),
+            "within_tolerance": heap.get("within_tolerance"),
+            "bracketed": heap.get("bracketed")}
 
 
 def heldout_by_shape(report: dict) -> dict:
@@ -312,16 +336,31 @@ def markdown(r: dict) -> str:
     if r.get("recalibrated_variants"):
         lines += ["", "## Re-calibrated model choices (each value at its own drop/heap "
                   "calibration)", "",
-                  "| cause | stones | value | pad | log-RMSE | log-RMSE 30° | mean log(sim/lab) "
-                  "30° | 30° walls no stone reaches |", "|---|---|---|---|---|---|---|---|"]
+                  "| cause | stones | value | heap calibration | pad | log-RMSE | log-RMSE 30° | "
+                  "mean log(sim/lab) 30° | 30° walls no stone reaches |",
+                  "|---|---|---|---|---|---|---|---|---|"]
+        missed = False
         for v in r["recalibrated_variants"]:
             pad = v["pad"] if isinstance(v["pad"], str) else ", ".join(
                 f"{c} {_fmt(e)}" for c, e in v["pad_estimate"].items())
+            h = v.get("heap_calibration")
+            heap = "-"
+            if h:
+                heap = (f"rolling {h['rolling_friction']:.3g}, friction {h['friction']:.3g}: "
+                        f"{h['repose_deg']:.1f}°")
+                if h.get("within_tolerance") is False:
+                    heap += " (target missed†)"
+                    missed = True
             lines.append(f"| {v['cause']} | {v['shape']} | {v['value']}"
-                         f"{' (baseline)' if v['baseline'] else ''} | {pad} | "
+                         f"{' (baseline)' if v['baseline'] else ''} | {heap} | {pad} | "
                          f"{v['log_rmse']:.3f} | {v['log_rmse_30deg']:.3f} | "
                          f"{v['mean_log_ratio_30deg']:+.2f} | {v['wall_30deg_unreached']} of "
                          f"{v['wall_30deg_cells']} |")
+        if missed:
+            lines += ["", "† the heap calibration did not reach Table 5's repose angle within "
+                      "its tolerance: neither its friction sweep nor its rolling sweep "
+                      "bracketed it, and the closest sweep point was kept (see the "
+                      "calibration file); such a variant is not the lab's heap."]
     lines += ["", "![selection path](selection_path.png)", "",
               "![measured vs simulated](measured_vs_simulated.png)", ""]
     return "\n".join(lines) + "\n"
