@@ -70,9 +70,9 @@ diagnose: install
 ##                 grid and the run-out variants that are missing: hours on 2 cores)
 diagnose-rerun: install
 	$(FLUME) criticize --rerun --variant runout_friction=0.2,0.7,1.0,1.5 \
-	    --variant runout_restitution=0.06,0.5 --variant wall_pad_stiffness=0.03 \
-	    --variant contact_law=hertz --variant rolling_model=epsd3 \
-	    --variant clump_resolution=24 --out results/diagnosis
+	    --variant runout_restitution=0.06,0.5 --variant wall_pad_stiffness=0.003,0.03,0.1 \
+	    --variant wall_pad_restitution=0.06,0.5 --variant contact_law=hertz \
+	    --variant rolling_model=epsd3,cdt --variant clump_resolution=24 --out results/diagnosis
 
 ## recalibrate: model variants with a calibration of their own (contact law, clump resolution,
 ##              rolling model): calibrate each, then run the paper's 24 configurations
