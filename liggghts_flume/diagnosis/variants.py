@@ -137,8 +137,9 @@ def scenarios_not_in(run_dirs: list[Path], keys: set[str]) -> list[Path]:
     a key in ``keys``: what a features table of those keys lacks.  A scenario re-run under a
     newer deck digest is the same scenario, so its features are not computed again."""
     kept, dropped = one_run_per_scenario(run_dirs)
-    seen = {kept_d for d, kept_d in dropped if _key(d) in keys}
-    return [d for d in kept if _key(d) not in keys and d not in seen]
+    held = {d for d in run_dirs if _key(d) in keys}       # each manifest's key read once
+    seen = {kept_d for d, kept_d in dropped if d in held}
+    return [d for d in kept if d not in held and d not in seen]
 
 
 def _key(run_dir: Path) -> str:
