@@ -140,6 +140,14 @@ def _measured(runs, planted, seed, path):
 # 18/20 and 19/20 at 16 Hz (3.7, 3.3 SE), 16 and 15 at 19 Hz (3.1, 2.7 SE), 11 and 10 at 22 Hz,
 # 6 and 8 at 25 Hz; every miss selected nothing, never another cause.  CI drew 24.7 Hz
 # (2.3 SE) and failed.  Above ~15 Hz a scan and the 10 ms window read these cells alike.
+# The two-scheme rule of 2026-12-22 with a cell-bootstrap gain test missed draws far above the
+# bar (seed 62069: 9.24 Hz, 5.29 SE, nothing kept): half of these 9 cells (the landing pads')
+# barely move with a pad cause, and the bootstrap's extreme resamples hold only those.  With
+# the calibrated gain test (joint.null_gain_pvalues) on packings 62069, 60779, 63386 x 3 noise
+# draws at 3, 7 and 13 Hz (4.1-9.4 SE; 63386 at 3 Hz only): 20 of 20 draws kept a cause at
+# family-wise p = 0.001; 13 the scan rate, 7 (all on packing 60779) the window, the scan rate
+# each time reported as not separated from it: a long window reads that packing's cells as a
+# slow scan does.
 MIN_SCAN_EFFECT_SE = 4.0
 
 
@@ -162,8 +170,15 @@ def test_a_planted_scan_rate_is_found(store, tmp_path):
                     candidates=["sensor_window", "sensor_scan_rate", "sensor_response_time",
                                 "sensor_capacity"], figures=False)
     kept = [s["cause"] for s in rep["selected"]]
-    assert set(kept) <= {"sensor_scan_rate"}, rep["steps"]
+    # Another pad cause may be kept only where the report says the data cannot tell it from
+    # the scan rate (a slow pad, a long window and a scan all clip a short spike: on some
+    # packings of these 9 cells they read alike); anything else is an invented cause.
+    for st in rep["steps"]:
+        for c in st["added_causes"] if st["kept"] else []:
+            assert c == "sensor_scan_rate" or "sensor_scan_rate" in st["tied_singles"], st
     if above:
-        assert kept[:1] == ["sensor_scan_rate"], rep["steps"]
-        first = rep["selected"][0]
-        assert abs(math.log(first["estimate"] / rate)) < math.log(2.0), (first, rate)
+        first_step = rep["steps"][0]
+        assert first_step["kept"], first_step
+        if kept[0] == "sensor_scan_rate":
+            first = rep["selected"][0]
+            assert abs(math.log(first["estimate"] / rate)) < math.log(2.0), (first, rate)

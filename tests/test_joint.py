@@ -421,9 +421,11 @@ def test_a_cause_is_located_only_when_its_baseline_is_excluded_and_its_search_no
 def test_two_causes_that_mask_each_other_are_kept_as_a_pair(tmp_path, monkeypatch):
     """The CI failure of 2026-12-21 (seed 897826, 24-sphere clumps planted with a 31 ms pad
     window): each cause alone leaves the other's effect in the residuals (the best single,
-    clump_resolution, is held out at 0.724 from 0.967 and no single is admissible); together
-    the two are held out at 0.255.  Pairs are tried at every step: the pair is kept at the
-    first step, because it beats each of its members alone under both held-out schemes."""
+    clump_resolution, is held out at 0.724 from 0.967); together the two are held out at
+    0.255.  Pairs are tried at every step: the pair is kept at the first step, because it
+    beats each of its members alone under both held-out schemes (whether or not a single is
+    admissible: under the Bonferroni rule of that day none was, under the calibrated test the
+    best single is, and the pair must then beat it)."""
     monkeypatch.setenv("FLUME_REPLAY_SEED", "897826")
     seed, planted, data = _planted_choice(tmp_path, "clump_resolution 24", shape="clumps",
                                           shape_shift=-0.6, columns=(("spheres_per_clump", 24),))
@@ -433,8 +435,7 @@ def test_two_causes_that_mask_each_other_are_kept_as_a_pair(tmp_path, monkeypatc
     assert pair["pair"] and pair["kept"]
     assert set(pair["added_causes"]) == {"sensor_window", "clump_resolution"}
     singles = {o["cause"]: o for o in pair["others"] if " + " not in o["cause"]}
-    assert not any(o["admissible"] for o in singles.values())
-    assert all(ci[0] > 0 for ci in pair["gain_ci_by_scheme"].values())
+    assert all(p < joint.ALPHA for p in pair["p_family_by_scheme"].values())
     assert min(pair["gain_over_single_ci_low"].values()) > 0
     assert pair["heldout_log_rmse"] < min(o["heldout_log_rmse"] for o in singles.values())
     assert {s["cause"] for s in sel["selected"]} == {"sensor_window", "clump_resolution"}

@@ -556,11 +556,14 @@ def forward_selection(data: CellData, candidates: list[str] | None = None, *,
     ``PAIR_PARTNERS`` best singles with every other candidate, so that a cause that hurts
     alone and helps only with another is met -- and every kept cause is refitted with it.
     An option is *admissible* when, under every held-out scheme (``fold_schemes``: by cluster
-    and by angle), the paired-bootstrap interval of its gain over the current model excludes
-    0 at the step's family-wise level (``ALPHA`` split over the options tried: Bonferroni),
-    and each of its new causes is located (its profile chi^2 at the baseline value at least
-    the chi^2(1) quantile of the same level above the minimum; a search not open at both
-    ends).  A pair must also beat each of its members alone under every scheme.  The best
+    and by angle), its held-out gain over the current model is beyond what the current
+    model's own scatter gives (``null_gain_pvalues``: a parametric bootstrap, family-wise
+    p-value below ``ALPHA`` over the options of the step), and each of its new causes is
+    located (its profile chi^2 at the baseline value at least the chi^2(1) quantile of the
+    step's family-wise level above the minimum; a search not open at both ends).  The gain's
+    intervals are the paired cell bootstrap's, at the family-wise level over the options
+    (min-P, ``family_level``).  A pair must also beat each of its members alone under every
+    scheme (those intervals above 0).  The best
     admissible single is taken unless an admissible pair beats it under every scheme; the
     selection stops when nothing is admissible.  Options are ranked by the held-out log-RMSE
     of the first scheme."""
@@ -625,29 +628,36 @@ def forward_selection(data: CellData, candidates: list[str] | None = None, *,
                     except FlumeInputError:
                         continue  # one axis (two frame formations, two re-calibrated choices)
         n_tests = len(singles) + len(pairs)
-        q = 100.0 * ALPHA / 2.0 / n_tests           # one-sided, Bonferroni over the options
-        chi2_bar = float(_chi2.ppf(1.0 - ALPHA / n_tests, 1))
+        options = [o for _, o in singles] + [o for _, o in pairs]
+        # one-sided level of each interval, per scheme: family-wise ALPHA over the options,
+        # adjusted for their correlation from the joint bootstrap (min-P)
+        qs = {k: 100.0 * family_level([current["schemes"][k]["boot"] - o["schemes"][k]["boot"]
+                                       for o in options], ALPHA / 2.0) for k in schemes}
+        q = min(qs.values())
+        chi2_bar = float(_chi2.ppf(1.0 - 2.0 * q / 100.0, 1))
         by_name = dict(singles)
 
         def gain_ci(o, ref):
-            return {k: _ci(ref["schemes"][k]["boot"] - o["schemes"][k]["boot"], q)
+            return {k: _ci(ref["schemes"][k]["boot"] - o["schemes"][k]["boot"], qs[k])
                     for k in schemes}
 
         def is_located(o, new):
             return all(located(o["fit"], c, baseline_x(data, c, shape), chi2_bar) for c in new)
 
+        pvals = null_gain_pvalues(data, current, options, schemes, seed=seed + len(tried))
         rows = []
-        for c, o in singles:
+        for i, (c, o) in enumerate(singles):
             g = gain_ci(o, current)
             rows.append({"option": [c], "o": o, "gain_ci": g, "located": is_located(o, (c,)),
-                         "admissible": False})
-        for (a, b), o in pairs:
+                         "p": {k: float(v[i]) for k, v in pvals.items()}, "admissible": False})
+        for i, ((a, b), o) in enumerate(pairs, len(singles)):
             g = gain_ci(o, current)
             over = {m: gain_ci(o, by_name[m]) for m in (a, b)}
             rows.append({"option": [a, b], "o": o, "gain_ci": g, "over_single": over,
-                         "located": is_located(o, (a, b)), "admissible": False})
+                         "located": is_located(o, (a, b)),
+                         "p": {k: float(v[i]) for k, v in pvals.items()}, "admissible": False})
         for r in rows:
-            ok = r["located"] and all(ci[0] > 0.0 for ci in r["gain_ci"].values())
+            ok = r["located"] and all(p < ALPHA for p in r["p"].values())
             if len(r["option"]) == 2:
                 ok = ok and all(ci[0] > 0.0 for m in r["over_single"].values()
                                 for ci in m.values())
@@ -669,20 +679,29 @@ def forward_selection(data: CellData, candidates: list[str] | None = None, *,
                 "heldout_log_rmse": o["heldout"], "heldout_ci": _ci(o["boot"]),
                 "gain": current["heldout"] - o["heldout"],
                 "gain_ci": lead["gain_ci"][first], "gain_ci_by_scheme": lead["gain_ci"],
+                "p_family_by_scheme": lead["p"],
                 "heldout_by_scheme": {k: v["heldout"] for k, v in o["schemes"].items()},
                 "gain_by_scheme": {k: current["schemes"][k]["heldout"] - v["heldout"]
                                    for k, v in o["schemes"].items()},
                 "n_options": n_tests, "interval_level": 1.0 - 2.0 * q / 100.0,
+                "interval_level_by_scheme": {k: 1.0 - 2.0 * v / 100.0 for k, v in qs.items()},
+                "bonferroni_level": 1.0 - ALPHA / n_tests,
                 "chi2_located": chi2_bar,
                 "chi2": o["fit"].chi2_min, "not_located": unlocated,
                 "ties": [" + ".join(r["option"]) for r in rows if r is not lead
                          and _ci(r["o"]["boot"] - o["boot"], q)[0] <= 0.0][:8],
+                "tied_singles": [r["option"][0] for r in rows if r is not lead
+                                 and len(r["option"]) == 1 and r["admissible"]
+                                 and _ci(r["o"]["boot"] - o["boot"], q)[0] <= 0.0],
+                "alpha": ALPHA,
                 "estimates": o["fit"].estimate, "cis": o["fit"].ci, "closed": o["fit"].closed,
                 "fold_fits": o["fold_fits"],
                 "others": [{"cause": " + ".join(r["option"]), "heldout_log_rmse": r["o"]["heldout"],
                             "heldout_by_scheme": {k: v["heldout"]
                                                   for k, v in r["o"]["schemes"].items()},
-                            "admissible": r["admissible"]}
+                            "gain_ci_low_by_scheme": {k: ci[0] for k, ci in r["gain_ci"].items()},
+                            "p_family_by_scheme": r["p"],
+                            "located": r["located"], "admissible": r["admissible"]}
                            for r in sorted(rows, key=lambda r: r["o"]["heldout"])],
                 "kept": best is not None}
         if "over_single" in lead:
@@ -734,6 +753,105 @@ def located(fitres: JointFit, cause: str, baseline=None, chi2_bar: float = CHI2_
         xs = np.array(list(prof))
         at = prof[xs[np.argmin(np.abs(xs - baseline))].item()]
     return at is None or at - min(prof.values()) >= chi2_bar
+
+
+N_NULL = 500             # draws of the parametric null of a selection step's gain test: a
+                         # p-value's resolution 1/501, its SE at 0.05 about 0.01
+
+
+def _heldout_rms_many(data: CellData, pred, Y: np.ndarray, folds: np.ndarray) -> np.ndarray:
+    """Held-out log-RMSE of a model for each row of ``Y`` (synthetic cell means, one set a
+    row), each fold fitted on the others: the grid point of least training chi^2, as
+    ``held_out`` does for the measured cells.  Vectorised over rows (the chi^2 of every row
+    and point is three matrix products)."""
+    mu, n = pred
+    v = data.var(np.maximum(n, 1.0))
+    ok = np.isfinite(mu)
+    # single precision for the chi^2 of every (draw, point): only its argmin is used
+    w = np.where(ok, 1.0 / v, 0.0).astype(np.float32)   # a cell a point cannot predict: no term
+    m = np.where(ok, mu, 0.0).astype(np.float32)
+    Yf = Y.astype(np.float32)
+    res = np.full(Y.shape, np.nan)
+    for lab in np.unique(folds):
+        test, train = folds == lab, folds != lab
+        wt, mt, yt = w[:, train], m[:, train], Yf[:, train]
+        c2 = ((yt * yt) @ wt.T - 2.0 * yt @ (mt * wt).T
+              + np.sum(mt * mt * wt, axis=1)[None, :])
+        j = np.argmin(c2, axis=1)
+        res[:, test] = Y[:, test] - mu[j][:, test]
+    return np.sqrt(np.nanmean(res ** 2, axis=1))
+
+
+def null_gain_pvalues(data: CellData, current: dict, options: list[dict],
+                      schemes: dict[str, np.ndarray], *, n_draws: int = N_NULL,
+                      seed: int = 0) -> dict[str, np.ndarray]:
+    """Family-wise p-values of the options' held-out gains over the current model, per
+    held-out scheme, from a parametric bootstrap of the current model (Davison & Hinkley
+    1997, "Bootstrap methods and their application", sec. 4.2): synthetic cell means drawn
+    from the current model's best fit with each cell's own variance (the lab's scatter over
+    its tests and the runs' seed scatter), inflated by the option's residual dispersion
+    chi^2_min / (cells - parameters) where that exceeds 1 (the F test's logic: what the
+    option leaves unexplained counts as noise, so a cause that only soaks up part of a
+    model error is not mistaken for one that explains it).  Each draw is fitted and held
+    out exactly as the measured cells are.  The p-values are adjusted over the options with
+    Westfall & Young's min-P (1993): the chance that *some* option's null gain is as
+    extreme, for its own null distribution, as the one measured.
+
+    The cell bootstrap the intervals come from cannot serve as this test on a few cells: its
+    extreme resamples drop every cell a cause moves (a pad cause barely moves the base pads'
+    cells), so its lower percentile sits near 0 however large the effect."""
+    mu_c, n_c = current["pred"]
+    c2 = np.nansum(chi2_matrix(data, mu_c, n_c), axis=1)
+    j0 = int(np.argmin(c2))
+    m0 = np.where(np.isfinite(mu_c[j0]), mu_c[j0], data.y)
+    v0 = data.var(np.maximum(n_c[j0], 1.0))
+    z = np.random.default_rng(seed).standard_normal((n_draws, data.y.size))
+    n_cells = data.y.size
+    out = {}
+    for k, folds in schemes.items():
+        obs = np.array([current["schemes"][k]["heldout"] - o["schemes"][k]["heldout"]
+                        for o in options])
+        null = np.empty((n_draws, len(options)))
+        base_cache: dict = {}
+        for i, o in enumerate(options):
+            dof = max(n_cells - len(o["model"].causes), 1)
+            phi = max(1.0, o["fit"].chi2_min / dof)
+            Y = m0[None, :] + np.sqrt(phi * v0)[None, :] * z
+            if phi not in base_cache:
+                base_cache[phi] = _heldout_rms_many(data, current["pred"], Y, folds)
+            null[:, i] = base_cache[phi] - _heldout_rms_many(data, o["pred"], Y, folds)
+        # each option's p-value, and each draw's smallest p-value over the options
+        p_obs = (1.0 + np.sum(null >= obs[None, :], axis=0)) / (n_draws + 1.0)
+        from scipy.stats import rankdata
+
+        p_null = (n_draws + 1.0 - rankdata(null, axis=0, method="min")) / n_draws
+        min_p = p_null.min(axis=1)
+        out[k] = np.array([(1.0 + np.sum(min_p <= p)) / (n_draws + 1.0) for p in p_obs])
+    return out
+
+
+def family_level(gains: list[np.ndarray], alpha: float) -> float:
+    """The one-sided level a* of each option's percentile bound such that, over the joint
+    bootstrap of the options' gains (one array a option, the same resampled cells in each),
+    the chance that *any* option's resampled gain falls below its own a*-quantile is
+    ``alpha`` (Westfall & Young's min-P adjustment, 1993, "Resampling-based multiple
+    testing", ch. 2).  It lies between Bonferroni's alpha / n (independent options) and alpha
+    (one option); the options of a step are strongly correlated -- a cause alone and with a
+    partner read the same cells -- so Bonferroni over them is needlessly strict."""
+    g = np.column_stack([np.asarray(x, float) for x in gains])
+    g = g[np.all(np.isfinite(g), axis=1)]
+    n, m = g.shape
+    if n == 0 or m == 0:
+        return alpha
+    if m == 1:
+        return alpha
+    # each option's marginal rank (its empirical CDF at the resampled value), then the
+    # smallest over options in each resample: its alpha-quantile is a*
+    from scipy.stats import rankdata
+
+    u = rankdata(g, axis=0, method="max") / n
+    a = float(np.quantile(u.min(axis=1), alpha))
+    return min(max(a, alpha / m), alpha)
 
 
 def _ci(x, q: float = 2.5) -> list[float]:

@@ -352,18 +352,24 @@ def _selection_lines(path: list, steps: list, selected: list) -> list[str]:
                      + " | ".join(f"{s['heldout_by_scheme'][k]:.3f}" for k in schemes)
                      + f" | {gains} | {'yes' if s['kept'] else 'no'} | {plaus or '-'} |")
     for s in steps:
-        lines.append(f"\nStep {s['step']}: {s['n_options']} options (singles and pairs), "
-                     f"intervals at {s['interval_level']:.4f} (family-wise 95 %), located at "
-                     f"chi² {s['chi2_located']:.2f}."
+        pf = s.get("p_family_by_scheme", {})
+        lines.append(f"\nStep {s['step']}: {s['n_options']} options (singles and pairs); "
+                     f"the lead's family-wise p of its held-out gain "
+                     + ", ".join(f"{k} {v:.4f}" for k, v in pf.items())
+                     + f" (kept below {s.get('alpha', 0.05):g} under every scheme); intervals "
+                     f"at {s['interval_level']:.4f}, located at chi² {s['chi2_located']:.2f}."
                      + (f" Not located: {', '.join(s['not_located'])}." if s.get("not_located")
+                        else "")
+                     + (f" Not separated from the lead (held-out difference within its "
+                        f"interval): {', '.join(s['tied_singles'])}." if s.get("tied_singles")
                         else ""))
         if s.get("pair") and s["kept"]:
             over = ", ".join(f"{c} {v:.3f}" for c, v in s["gain_over_single_ci_low"].items())
             lines.append(f"A pair was kept: {s['added']} beat the model before them and each "
                          f"of the two alone (lowest bound of the gain over each alone: {over}).")
     lines += ["", "Selected:" if selected else
-              "Selected: nothing (no option's gain has an interval above 0 under every "
-              "held-out scheme)."]
+              "Selected: nothing (no option's held-out gain is beyond what the current "
+              "model's own scatter gives, family-wise, under every held-out scheme)."]
     for s in selected:
         ci = s["ci"]
         lines.append(f"- **{s['cause']}** = {_fmt(s['estimate'])}"
