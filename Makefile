@@ -122,6 +122,7 @@ campaign-extended: install
 worked-example: install
 	$(FLUME) sweep docs/worked-example/sweep.toml --out results/worked-example
 	$(FLUME) chart results/worked-example
+	$(FLUME) chart results/worked-example --force sensed
 	$(FLUME) chart results/worked-example --force raw
 
 ## campaign-small: 8 of those runs (C1, 45 deg, x = 0 and 0.40 m, both shapes, 2 seeds)

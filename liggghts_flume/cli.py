@@ -6,7 +6,7 @@
     flume init   FILE                                  a commented scenario file (the paper's case)
     flume run    FILE                                  the case of a scenario file
     flume sweep  SWEEP.toml [--out DIR]                a base scenario, values to vary, seeds
-    flume chart  SWEEP_DIR [--force sensed|raw]        the design chart of a sweep
+    flume chart  SWEEP_DIR [--force load-20ms|sensed|raw]  the design chart of a sweep
     flume deck   [scenario options] --out DIR          one case's inputs, without running it
     flume plot   RUN_DIR [--out DIR]                   figures of a finished run
     flume demo   [--out results/demo]                  the default case end to end
@@ -171,7 +171,8 @@ def cmd_run(a) -> int:
     scenario = model.apply(_scenario(a))
     record = run_flume(scenario, store=RunStore(a.store, verify=getattr(a, "verify", False)))
     print(f"run directory: {record.path} (model: {model.label()})")
-    rc = _report(record.path, Path(a.out) if a.out else record.path / "report", model)
+    rc = _report(record.path, Path(a.out) if a.out else record.path / "report", model,
+                 response_times_s=_response_times(a))
     if getattr(a, "export", False):
         _export(record.path, None, 1, model)
     return rc
@@ -396,11 +397,27 @@ def cmd_calibrate(a) -> int:
     return 0
 
 
-def _report(run_dir: Path, out: Path, model=None) -> int:
+def _response_times(a):
+    """--response-times as seconds (None: the defaults); checked before anything runs."""
+    raw = getattr(a, "response_times", None)
+    if raw is None:
+        return None
+    from postproc.design_loads import check_response_times
+
+    try:
+        vals = [float(v) for v in str(raw).split(",")]
+    except ValueError:
+        raise FlumeInputError("--response-times", raw, "comma-separated times in seconds, "
+                              "e.g. 0.005,0.02,0.05") from None
+    return check_response_times(vals)
+
+
+def _report(run_dir: Path, out: Path, model=None, response_times_s=None) -> int:
     from postproc.report import flume_report
 
     summary = flume_report(run_dir, out, pad=None if model is None else model.pad,
-                           model_label="baseline" if model is None else model.label())
+                           model_label="baseline" if model is None else model.label(),
+                           response_times_s=response_times_s)
     meas = ""
     n_stones = json.loads((Path(run_dir) / "manifest.json").read_text())["parameters"].get(
         "n_stones")
@@ -413,6 +430,14 @@ def _report(run_dir: Path, out: Path, model=None) -> int:
     print(f"raw peak force: {summary['raw_peak_force_N']:.1f} N; stones inserted "
           f"{summary['n_stones_inserted']}, lost {summary['n_stones_lost']}; "
           f"LIGGGHTS wall-clock {summary['wallclock_s']:.0f} s")
+    loads = summary["design_loads"]["loads"]
+    avg = [k for k in loads if k.startswith("averaged_peak_")]
+    print("design loads (the DEM's wall force, not a pad reading): impulse "
+          f"{loads['impulse_Ns']:.1f} N s; peak averaged over "
+          + ", ".join(f"{k[len('averaged_peak_'):-2]} {loads[k]:.0f} N" for k in avg)
+          + f"; energy past the toe {loads['impact_energy_J']:.1f} J "
+          "(validated by the seed scatter and their sensitivity to the wall's contact "
+          "stiffness, results/design-loads/; the sensed force by the pad comparison)")
     print(f"summary and figures: {out}")
     return 0
 
@@ -437,6 +462,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="a scenario file (flume init writes one); instead of the flags")
     _scenario_args(p)
     p.add_argument("--out", default=None, help="report directory (default RUN_DIR/report)")
+    p.add_argument("--response-times", default=None, metavar="S,S,...",
+                   help="structural response times (s) the wall force is averaged over for "
+                        "the design loads (default 0.005,0.02,0.05)")
     p.set_defaults(func=cmd_run, outputs={"store": "dir", "out": "dir"})
 
     p = sub.add_parser("deck", help="write one flume case's inputs (deck, meshes, stones) "
@@ -577,7 +605,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="results/screening", help="directory of the tables")
     p.add_argument("--store", default="runs")
     p.add_argument("--workers", type=int, default=None)
-    p.set_defaults(func=cmd_screen, outputs={"store": "dir", "out": "dir"}, counts=("workers",))
+    p.add_argument("--design-loads", default=None, metavar="DIR",
+                   help="also the wall's design loads against the wall pad's stiffness, from "
+                        "the same runs -> DIR/load_sensitivity.csv (e.g. results/design-loads)")
+    p.set_defaults(func=cmd_screen, outputs={"store": "dir", "out": "dir",
+                                             "design_loads": "dir"}, counts=("workers",))
 
     p = sub.add_parser("export", help="a finished run as a ParaView time series "
                        "(stones.pvd, meshes.pvd, pads.pvd, view.py)")
@@ -696,6 +728,15 @@ def cmd_screen(a) -> int:
     top = summ.head(6)
     print("largest effects (RMS over the cells, in SE of an effect): " + ", ".join(
         f"{r.factor} {r.rms_effect_se:.1f}" for r in top.itertuples()) + f"; tables in {a.out}")
+    if a.design_loads:
+        from .diagnosis.screening import load_sensitivity
+
+        eff = load_sensitivity(a.design_loads, cluster=a.cluster, shape=a.shape, seed=a.seed,
+                               store_root=a.store, workers=a.workers)
+        allc = eff[eff["configuration"] == "all"]
+        print("wall loads at wall pad stiffness high / low: " + ", ".join(
+            f"{r.load} x{r.ratio_high_over_low:.2f}" for r in allc.itertuples())
+            + f"; {a.design_loads}/load_sensitivity.csv")
     return 0
 
 

@@ -12,9 +12,12 @@ first numeric varied key), one curve per series (each combination of the other v
   (Kwan 2012), as a hatched band, and the DEM wall force averaged over 50 ms (the formula's
   like: a mean force, not an impact peak) as a dotted line.
 
-``force="sensed"`` charts what the tactile pad model reads (the quantity the validation
-scored); ``force="raw"`` the largest 20 kHz box-car force on the wall (what a stiff sensor or
-the structure itself would feel; never measured in the paper's lab).  The same numbers go to
+By default (``force="load-20ms"``) the chart shows a design load: the peak of the DEM wall
+force averaged over a structural response time (5, 20 or 50 ms: ``load-5ms`` ...), with its
+sensitivity to the wall's contact stiffness (results/design-loads/, measured on the surface
+screening's runs) as error bars.  ``force="sensed"`` charts what the tactile pad model reads
+(the quantity the validation scored); ``force="raw"`` the largest 20 kHz box-car force on
+the wall (set by the contact stiffness; never measured in the paper's lab).  The same numbers go to
 ``design_chart.csv``; the caption to ``design_chart.md``.
 """
 
@@ -33,7 +36,36 @@ from liggghts_flume.scoring import FORCE_FLOOR_N
 
 REPORT = Path(__file__).resolve().parent.parent / "results" / "diagnosis" / "report.json"
 CHART_ORDER = ("wall.offset_m", "flume.slope_angle_deg", "cluster.mass_kg")
-FORCES = {"sensed": "sensed_peak_N", "raw": "raw_peak_N"}
+FORCES = {"load-5ms": "wall_force_5ms_peak_N", "load-20ms": "wall_force_20ms_peak_N",
+          "load-50ms": "wall_force_50ms_peak_N", "sensed": "sensed_peak_N",
+          "raw": "raw_peak_N"}
+DEFAULT_FORCE = "load-20ms"       # a load a structure is sized for, not a pad reading
+SENSITIVITY = (Path(__file__).resolve().parent.parent / "results" / "design-loads"
+               / "load_sensitivity.csv")
+# chart force -> the load's name in the sensitivity table (postproc.design_loads)
+SENSITIVITY_LOAD = {"load-5ms": "averaged_peak_5ms_N", "load-20ms": "averaged_peak_20ms_N",
+                    "load-50ms": "averaged_peak_50ms_N", "raw": "raw_peak_N"}
+
+
+def stiffness_band(force: str, path: Path | str = SENSITIVITY) -> dict | None:
+    """How much the charted load moves when the wall's contact stiffness goes from 0.001 to
+    1 times the stone's modulus (the screening's main effect, results/design-loads/), or
+    None for the sensed peak (validated against the lab instead) or without the table."""
+    load = SENSITIVITY_LOAD.get(force)
+    path = Path(path)
+    if load is None or not path.exists():
+        return None
+    t = pd.read_csv(path)
+    row = t[(t["configuration"] == "all") & (t["load"] == load)]
+    if row.empty:
+        return None
+    ratio = float(row["ratio_high_over_low"].iloc[0])
+    per = t[(t["configuration"] != "all") & (t["load"] == load)]
+    toe = per["offset_m"].astype(float) == 0.0
+    spread = {k: [float(g["ratio_high_over_low"].min()), float(g["ratio_high_over_low"].max())]
+              for k, g in (("set_back", per[~toe]), ("toe", per[toe])) if len(g)}
+    return {"factor": max(ratio, 1.0 / ratio), "ratio": ratio, "load": load,
+            "factor_name": str(row["factor"].iloc[0]), "source": _rel(path), "spread": spread}
 LABELS = {"wall.offset_m": "wall offset from the toe (m)",
           "flume.slope_angle_deg": "slope angle (deg)", "cluster.mass_kg": "cluster mass (kg)"}
 
@@ -85,6 +117,10 @@ def chart_table(runs: pd.DataFrame, varied: list[str], force: str,
     """One row per (panel, series, x): the numbers the chart draws (``bands``: the
     validation's error band of each shape, see :func:`validation_band`)."""
     col = FORCES[check_choice("force", force, tuple(FORCES))]
+    if col not in runs.columns:
+        raise ReadError(f"runs.csv has no column {col!r} (a sweep read before the design "
+                        "loads were added: run its `flume sweep` again, which re-reads the "
+                        "finished runs without running them)")
     out = []
     for x in chart_axes(runs, varied):
         others = [k for k in varied if k != x]
@@ -115,11 +151,26 @@ def chart_table(runs: pd.DataFrame, varied: list[str], force: str,
     return pd.DataFrame(out)
 
 
-def caption(force: str, sweep: dict, bands: dict[str, dict | None], n_seeds: list[int]) -> str:
-    what = ("sensed peak: the wall pad as the tactile-pad model reads it, "
-            f"{sweep['sensor']} (model {sweep['model']})" if force == "sensed" else
-            "raw peak: the largest 20 kHz box-car normal force on the wall (no sensor model; "
-            "the laboratory never measured this quantity)")
+def caption(force: str, sweep: dict, bands: dict[str, dict | None], n_seeds: list[int],
+            stiffness: dict | None = None) -> str:
+    if force == "sensed":
+        what = ("sensed peak: the wall pad as the tactile-pad model reads it, "
+                f"{sweep['sensor']} (model {sweep['model']})")
+    elif force == "raw":
+        what = ("raw peak: the largest 20 kHz box-car normal force on the wall (no sensor "
+                "model; the laboratory never measured this quantity)")
+    else:
+        ms = force.split("-")[1]
+        what = (f"design load: the DEM's wall force averaged over a structural response time "
+                f"of {ms}, its peak (what a structure of that period is sized for; not a "
+                "pad reading, and the laboratory never measured it)")
+    if stiffness:
+        sp = stiffness.get("spread", {})
+        names = {"toe": "walls at the toe", "set_back": "set-back walls"}
+        where = "; ".join(f"x{v[0]:.2f}-{v[1]:.2f} at {names[k]}" for k, v in sp.items())
+        what += (f". Its sensitivity to the wall's contact stiffness (error bars): "
+                 f"x{stiffness['ratio']:.2f} from {stiffness['factor_name']} 0.001 to 1, "
+                 f"geometric mean over C1's 12 configurations ({where}; {stiffness['source']})")
     seeds = f"{min(n_seeds)}" if min(n_seeds) == max(n_seeds) else f"{min(n_seeds)}-{max(n_seeds)}"
     seeds += " seed" if max(n_seeds) == 1 else " seeds"
     parts = []
@@ -132,8 +183,9 @@ def caption(force: str, sweep: dict, bands: dict[str, dict | None], n_seeds: lis
             parts.append(f"none for {shape} (the validation against Tables 2-3 scored no such "
                          "pad model for this shape)")
     err = "Wider band: the model's measured error, " + "; ".join(parts)
-    if force == "raw" and any(bands.values()):
-        err += "; it was measured on sensed peaks, and raw peaks may err more"
+    if force != "sensed" and any(bands.values()):
+        err += ("; it was measured on sensed peaks, and loads the lab never measured may err "
+                "more")
     return (f"Peak force on the wall, {what}. Line: mean over {seeds}; shaded: the seeds' "
             f"min-max. {err}. Hatched: the hydrodynamic formula F = alpha rho v^2 h w from the "
             "simulated flow at the wall, alpha 1.5 (Hungr et al. 1984) to 2.5 (Kwan 2012, GEO "
@@ -142,8 +194,8 @@ def caption(force: str, sweep: dict, bands: dict[str, dict | None], n_seeds: lis
             f"validation's floor). Shape: {sweep['shape']}. DEM: LIGGGHTS 3.8, liggghts-flume.")
 
 
-def design_chart(sweep_dir: Path | str, out: Path | str | None = None, *, force: str = "sensed",
-                 report_path: Path | str = REPORT) -> dict:
+def design_chart(sweep_dir: Path | str, out: Path | str | None = None, *,
+                 force: str = DEFAULT_FORCE, report_path: Path | str = REPORT) -> dict:
     """Draw the chart(s) of a sweep directory; write PNG, CSV and caption; return the paths."""
     from .plotting import pyplot
 
@@ -159,6 +211,7 @@ def design_chart(sweep_dir: Path | str, out: Path | str | None = None, *, force:
     bands = {sh: validation_band(sweep["pad"], sh, report_path)
              for sh in sorted(runs["shape"].astype(str).unique())}
     table = chart_table(runs, sweep["varied"], force, bands)
+    stiff = stiffness_band(force)
     panels = list(dict.fromkeys(table["panel"]))
     fig, axes = plt.subplots(1, len(panels), figsize=(8.0 * len(panels), 6.2), squeeze=False)
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
@@ -180,6 +233,12 @@ def design_chart(sweep_dir: Path | str, out: Path | str | None = None, *, force:
             ax.fill_between(s["x"], s["min_N"], s["max_N"], color=c, alpha=0.35, lw=0,
                             label=f"DEM seeds min-max{lab}")
             ax.plot(s["x"], s["mean_N"], "o-", color=c, label=f"DEM {force} peak, mean{lab}")
+            if stiff:
+                ax.errorbar(s["x"], s["mean_N"], fmt="none", ecolor=c, capsize=3, lw=0.8,
+                            yerr=[s["mean_N"] * (1 - 1 / stiff["factor"]),
+                                  s["mean_N"] * (stiff["factor"] - 1)],
+                            label=f"×/÷ {stiff['factor']:.2f}: wall contact stiffness "
+                                  f"0.001-1 (screening){lab}")
             ax.fill_between(s["x"], s["formula_hungr1984_N"], s["formula_kwan2012_N"],
                             facecolor="none", edgecolor=c, hatch="//", lw=0.8,
                             label=f"F = alpha rho v^2 h w, alpha 1.5-2.5{lab}")
@@ -191,7 +250,7 @@ def design_chart(sweep_dir: Path | str, out: Path | str | None = None, *, force:
         ax.set_ylabel(f"peak force on the wall (N), {force}")
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=7, loc="best")
-    cap = caption(force, sweep, bands, table["n_seeds"].tolist())
+    cap = caption(force, sweep, bands, table["n_seeds"].tolist(), stiff)
     fig.suptitle(f"Design chart: {Path(sweep['sweep_file']).name}, {force} peak", fontsize=11)
     fig.text(0.01, 0.005, _wrap(cap, 145 * len(panels)), fontsize=7, va="bottom", ha="left")
     fig.tight_layout(rect=(0, 0.15 if len(panels) == 1 else 0.10, 1, 0.96))
@@ -202,7 +261,8 @@ def design_chart(sweep_dir: Path | str, out: Path | str | None = None, *, force:
     table.to_csv(csv, index=False, float_format="%.6g")
     md = out / f"design_chart_{force}.md"
     md.write_text(f"![design chart]({png.name})\n\n{cap}\n")
-    return {"png": png, "csv": csv, "caption": md, "bands": bands, "table": table}
+    return {"png": png, "csv": csv, "caption": md, "bands": bands, "table": table,
+            "stiffness": stiff}
 
 
 def _wrap(text: str, width: int) -> str:

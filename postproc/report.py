@@ -12,8 +12,12 @@ from .summary import flume_summary, write_summary
 
 
 def flume_report(run_dir: Path | str, out: Path | str, *, render: bool = True,
-                 pad=None, model_label: str = "baseline") -> dict:
-    """``pad``: models.PadSettings that read the run (default the baseline pads)."""
+                 pad=None, model_label: str = "baseline", response_times_s=None) -> dict:
+    """``pad``: models.PadSettings that read the run (default the baseline pads);
+    ``response_times_s``: the structural response times of the design loads (default
+    ``postproc.design_loads.RESPONSE_TIMES_S``)."""
+    from .design_loads import RESPONSE_TIMES_S, design_loads
+
     result = FlumeRunResult(run_dir)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -21,6 +25,8 @@ def flume_report(run_dir: Path | str, out: Path | str, *, render: bool = True,
     summary = (flume_summary(result) if pad is None else
                flume_summary(result, wall_sensor=wall_sensor, base_sensor=pad.sensor("base")))
     summary["model"] = model_label
+    summary["design_loads"] = design_loads(
+        result, RESPONSE_TIMES_S if response_times_s is None else response_times_s)
     p = summary
     title = (f"{p['cluster']} {p['shape']}, {p['angle_deg']:g}°, wall at x = {p['offset_m']:.2f} m "
              f"(seed {p['seed']})")

@@ -99,10 +99,19 @@ def test_a_sweep_resumes_and_a_run_repeats_from_its_scenario_file(swept, capsys)
 
 def test_the_chart_draws_the_sweep_with_its_bands(swept, capsys):
     _, out, _ = swept
+    # by default a design load: the wall force's peak averaged over 20 ms, not a pad reading
     assert main(["chart", str(out)]) == 0
+    load = pd.read_csv(out / "design_chart_load-20ms.csv")
+    runs = pd.read_csv(out / "runs.csv")
+    assert load["mean_N"].to_numpy() == pytest.approx(runs["wall_force_20ms_peak_N"].to_numpy(),
+                                                      rel=1e-5)
+    # a 20 ms window is four 5 ms ones: its best mean is at most theirs, and that the peak
+    assert (runs["wall_force_20ms_peak_N"] <= runs["wall_force_5ms_peak_N"] * (1 + 1e-9)).all()
+    assert (runs["wall_force_5ms_peak_N"] <= runs["raw_peak_N"] * (1 + 1e-9)).all()
+    assert "structural response time of 20ms" in (out / "design_chart_load-20ms.md").read_text()
+    assert main(["chart", str(out), "--force", "sensed"]) == 0
     assert (out / "design_chart_sensed.png").stat().st_size > 20000
     table = pd.read_csv(out / "design_chart_sensed.csv")
-    runs = pd.read_csv(out / "runs.csv")
     assert list(table["x"]) == [0.1, 0.3]
     assert table["mean_N"].to_numpy() == pytest.approx(runs["sensed_peak_N"].to_numpy(), rel=1e-5)
     # baseline pads, spheres: the band is the criticism's held-out log-RMSE of that model

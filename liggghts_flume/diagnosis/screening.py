@@ -164,6 +164,75 @@ def screen(out_dir: Path | str, *, cluster: str = "C1", shape: str = "spheres", 
     return summ
 
 
+def load_sensitivity(out_dir: Path | str, *, cluster: str = "C1", shape: str = "spheres",
+                     seed: int = 1, store_root: str = "runs", workers: int | None = None,
+                     factor: str = "wall_pad_stiffness",
+                     response_times_s=None) -> pd.DataFrame:
+    """How the design loads of the wall (``postproc.design_loads``: raw peak, impulse, peaks
+    averaged over structural response times) move with one factor of the screening --
+    by default the wall pad's stiffness, the contact stiffness at the wall, between 0.001 and
+    1 times the stone's modulus -- from the design's own runs (reused from the store: runs
+    missing from it are run).  Per configuration: the factor's main effect on the log load
+    (high level minus low), its SE from the dummies; ``configuration == "all"``: the mean
+    effect over the configurations, as a ratio.  -> out_dir/load_sensitivity.csv and a
+    figure."""
+    from postproc.design_loads import RESPONSE_TIMES_S, sensitivity_figure, wall_loads
+    from postproc.run import FlumeRunResult
+
+    from ..atomic import writing
+    from .variants import ensure_runs
+
+    names = [f["factor"] for f in factors()]
+    if factor not in names:
+        raise FlumeInputError("factor", factor, f"a screening factor ({', '.join(names)})")
+    times = RESPONSE_TIMES_S if response_times_s is None else response_times_s
+    scs, rows = scenarios(cluster, shape, seed)
+    results = ensure_runs(scs, store_root=store_root, workers=workers)
+    table = []
+    for row, (_, res) in zip(rows, results):
+        if isinstance(res, Exception):
+            continue
+        r = FlumeRunResult(res)
+        table.append({**row, **wall_loads(r.forces["t_s"].to_numpy(),
+                                          r.normal_force("wall_pad"), times)})
+    t = pd.DataFrame(table)
+    loads = [c for c in t.columns if c.endswith(("_N", "_Ns"))]
+    dummies = [c for c in t.columns if c.startswith("dummy")]
+
+    def effect(y, col):
+        hi = col == 1
+        return float(y[hi].mean() - y[~hi].mean())
+
+    out = []
+    for (a, o), g in t.groupby(["angle_deg", "offset_m"]):
+        for k in loads:
+            y = np.log(np.maximum(g[k].to_numpy(float), 1e-3))
+            se = float(np.sqrt(np.mean([effect(y, g[d].to_numpy()) ** 2 for d in dummies])))
+            e = effect(y, g[factor].to_numpy())
+            out.append({"configuration": f"{a:g} deg, x = {o:g} m", "angle_deg": a,
+                        "offset_m": o, "load": k, "effect_log": e,
+                        "ratio_high_over_low": math.exp(e), "se_log": se})
+    eff = pd.DataFrame(out)
+    allc = (eff.groupby("load", sort=False)
+            .agg(effect_log=("effect_log", "mean"),
+                 se_log=("se_log", lambda x: float(np.sqrt(np.mean(x ** 2)) / math.sqrt(x.size))))
+            .reset_index())
+    allc["ratio_high_over_low"] = np.exp(allc["effect_log"])
+    allc["configuration"] = "all"
+    eff = pd.concat([eff, allc], ignore_index=True)
+    eff.insert(0, "factor", factor)
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    with writing(out_dir / "load_sensitivity.csv") as tmp:
+        eff.to_csv(tmp, index=False)
+    lo, hi = next((f["lo"], f["hi"]) for f in factors() if f["factor"] == factor)
+    sensitivity_figure(eff, out_dir / "load_sensitivity.png",
+                       f"Wall loads against {factor} ({lo:g} -> {hi:g})\n{cluster} {shape}, "
+                       f"{len(t)} runs of the surface screening, main effect per "
+                       "configuration", lo=lo, hi=hi)
+    return eff
+
+
 def _figure(summ: pd.DataFrame, path: Path) -> None:
     import matplotlib
 

@@ -26,7 +26,8 @@ from ..design_formulas import HUNGR_1984_ALPHA, KWAN_2012_ALPHA, hydrodynamic_fo
 FLOW_WINDOW_M = 0.10          # about two stone diameters of the paper's clusters (d_eq 4-6 cm)
 AVERAGE_WINDOW_S = 0.05       # the DEM wall force averaged over this, for the formula's side
 ROW_COLUMNS = [
-    "sensed_peak_N", "raw_peak_N", "wall_force_50ms_peak_N", "impulse_Ns", "first_impact_s",
+    "sensed_peak_N", "raw_peak_N", "wall_force_50ms_peak_N", "wall_force_5ms_peak_N",
+    "wall_force_20ms_peak_N", "impulse_Ns", "first_impact_s",
     "ke_at_toe_J", "stones_reaching_wall", "n_stones", "cluster_mass_kg",
     "approach_speed_median_m_s", "flow_mass_per_length_kg_m", "flow_speed_m_s",
     "flow_depth_m", "flow_bulk_density_kg_m3", "formula_hungr1984_N", "formula_kwan2012_N",
@@ -35,15 +36,9 @@ ROW_COLUMNS = [
 
 def moving_average_peak(t_s: np.ndarray, force_N: np.ndarray, window_s: float) -> float:
     """Largest mean of the box-car series over any ``window_s`` (N)."""
-    if force_N.size == 0:
-        return float("nan")
-    from postproc.pad_response import bin_width_s
+    from postproc.design_loads import averaged_peak_N
 
-    dt = bin_width_s(t_s) if t_s.size > 1 else window_s
-    k = max(1, int(round(window_s / dt)))
-    c = np.concatenate([[0.0], np.cumsum(force_N)])
-    k = min(k, force_N.size)
-    return float(np.max((c[k:] - c[:-k]) / k))
+    return averaged_peak_N(t_s, force_N, window_s)
 
 
 def flow_at_wall(result, window_m: float = FLOW_WINDOW_M) -> dict:
@@ -100,6 +95,9 @@ def sweep_row(run_dir: Path | str, pad=None) -> dict:
         "sensed_peak_N": result.expected_peak("wall_pad", pad.sensor("wall")),
         "raw_peak_N": float(raw.max()),
         "wall_force_50ms_peak_N": moving_average_peak(t, raw, AVERAGE_WINDOW_S),
+        # design loads: the peaks averaged over structural response times (postproc.design_loads)
+        "wall_force_5ms_peak_N": moving_average_peak(t, raw, 0.005),
+        "wall_force_20ms_peak_N": moving_average_peak(t, raw, 0.020),
         "impulse_Ns": impulse_Ns(t, raw),
         "first_impact_s": first_arrival_s(t, raw),
         "ke_at_toe_J": arr["kinetic_energy_at_toe_J"],

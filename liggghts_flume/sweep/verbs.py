@@ -32,8 +32,11 @@ def add_parsers(sub) -> None:
 
     p = sub.add_parser("chart", help="the design chart of a sweep directory (PNG, CSV, caption)")
     p.add_argument("sweep_dir")
-    p.add_argument("--force", default="sensed", choices=("sensed", "raw"),
-                   help="sensed (the pad model's reading, what was validated) or raw peaks")
+    p.add_argument("--force", default="load-20ms",
+                   choices=("load-5ms", "load-20ms", "load-50ms", "sensed", "raw"),
+                   help="load-Tms: the wall force's peak averaged over a structural response "
+                        "time T (default load-20ms, a design load); sensed: the pad model's "
+                        "reading (what was validated); raw: the contact peak")
     p.add_argument("--out", default=None, help="directory (default SWEEP_DIR)")
     p.set_defaults(func=cmd_chart)
 
