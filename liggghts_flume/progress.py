@@ -54,6 +54,12 @@ class LineProgress:
             self.refresh(force=True)
             self.closed = True
 
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
 
 def progress_bar(total: float, desc: str, unit: str, bar_format: str, fmt_n=None, file=None):
     """A tqdm bar if ``file`` (default stderr) is a terminal, else a :class:`LineProgress`."""
@@ -64,3 +70,12 @@ def progress_bar(total: float, desc: str, unit: str, bar_format: str, fmt_n=None
         return tqdm(total=total, unit=unit, desc=desc, leave=True, bar_format=bar_format,
                     file=file)
     return LineProgress(total, desc, unit, fmt_n=fmt_n, file=file)
+
+
+COUNT_FORMAT = "{desc}: {percentage:3.0f}% | {n_fmt}/{total_fmt} {unit} [{elapsed}<{remaining}]"
+
+
+def counter(total: int, desc: str, unit: str = "run", file=None):
+    """A count of finished jobs (a pool's runs, feature tables): a bar on a terminal, a line
+    every few seconds in a log; usable as a context manager either way."""
+    return progress_bar(total, desc, unit, COUNT_FORMAT, fmt_n=lambda v: f"{v:.0f}", file=file)

@@ -56,3 +56,19 @@ def test_a_campaign_whose_runs_all_fail_shows_no_nan(tmp_path, capsys):
                      executor=LocalPool(1), profile=Profile(binary="no-such-liggghts"))
     err = capsys.readouterr().err
     assert "2/2 runs" in err and "nan" not in err
+
+
+def test_a_pool_counter_in_a_log_writes_a_few_lines_not_one_an_update():
+    """The criticism's, the features' and the sweep's counters (issue 28: a non-terminal
+    `flume diagnose` printed hundreds of carriage-return updates)."""
+    import io
+
+    from liggghts_flume.progress import counter
+
+    log = io.StringIO()
+    with counter(1000, "criticism runs", file=log) as bar:
+        for _ in range(1000):
+            bar.update(1)
+    lines = log.getvalue().splitlines()
+    assert 1 <= len(lines) <= 3 and "\r" not in log.getvalue()
+    assert lines[-1].startswith("criticism runs: 100% (1000/1000 run")

@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from tqdm import tqdm
+from ..progress import counter
 
 from ..atomic import writing
 from ..contact import SURFACE_PROPERTIES, SURFACES
@@ -198,7 +198,7 @@ def collect_features(run_dirs: list, *, workers: int | None = None,
     frames, errors = [], []
     cache = str(cache_dir) if cache_dir else None
     with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool, \
-            tqdm(total=len(run_dirs), desc="features", unit="run") as bar:
+            counter(len(run_dirs), "features") as bar:
         for df, err in pool.map(_features_or_error, run_dirs, [cache] * len(run_dirs)):
             if err:
                 errors.append(err)

@@ -14,7 +14,7 @@ import os
 from pathlib import Path
 from typing import Sequence
 
-from tqdm import tqdm
+from ..progress import counter
 
 from ..campaign.execute import LocalPool
 from ..experiments.retry import run_or_retry
@@ -68,7 +68,7 @@ def run_and_observe(jobs: list[tuple[Scenario, tuple[SensorSettings, ...]]], *,
     results: list[dict | None] = [None] * len(jobs)
     errors = []
     calls = [(sc, store_root, tuple(sens)) for sc, sens in jobs]
-    with tqdm(total=len(calls), desc=desc, unit="run") as bar:
+    with counter(len(calls), desc) as bar:
         for i, res, err in LocalPool(workers).map_unordered(_task, calls):
             if err is not None:
                 errors.append((i, err))

@@ -7,7 +7,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from tqdm import tqdm
+from ..progress import counter
 
 from ..campaign.execute import LocalPool
 from ..experiments.retry import run_or_retry
@@ -74,7 +74,7 @@ def ensure_runs(scenarios: list[Scenario], *, store_root: str = "runs",
     [(scenario, run dir or the exception)]."""
     calls = [(sc, store_root) for sc in scenarios]
     out: list = [None] * len(calls)
-    with tqdm(total=len(calls), desc="criticism runs", unit="run") as bar:
+    with counter(len(calls), "criticism runs") as bar:
         for i, res, err in LocalPool(workers).map_unordered(_run, calls):
             out[i] = (scenarios[i], err if err is not None else res)
             bar.update(1)

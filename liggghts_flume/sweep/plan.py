@@ -190,9 +190,9 @@ def run_sweep(plan: SweepPlan, out: Path | str, *, store: Path | str | None = No
     calls = [(c.scenario_file, store_root, profile) for c in plan.cases]
     bar = None
     if progress:
-        from tqdm.auto import tqdm
+        from ..progress import counter
 
-        bar = tqdm(total=len(calls), unit="run", desc="sweep")
+        bar = counter(len(calls), "sweep")
     for i, row, err in executor.map_unordered(sweep_task, calls):
         if bar is not None:
             bar.update(1)
