@@ -463,5 +463,8 @@ def test_a_cause_that_gains_under_one_held_out_scheme_only_is_not_kept(tmp_path)
     sel = joint.forward_selection(data, ["sensor_window", "sensor_capacity"], seed=seed)
     step = sel["steps"][0]
     assert step["gain_by_scheme"]["cluster"] > 0
-    assert step["gain_ci_by_scheme"]["angle_deg"][0] <= 0, step["gain_ci_by_scheme"]
+    # what holds it back is the angle scheme: its gain is within the current model's scatter
+    # or does not hold with the cells resampled
+    assert (step["p_family_by_scheme"]["angle_deg"] >= joint.ALPHA
+            or step["gain_low_one_sided"]["angle_deg"] <= 0), step
     assert sel["selected"] == [], sel["steps"]

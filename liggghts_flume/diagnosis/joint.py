@@ -558,12 +558,14 @@ def forward_selection(data: CellData, candidates: list[str] | None = None, *,
     An option is *admissible* when, under every held-out scheme (``fold_schemes``: by cluster
     and by angle), its held-out gain over the current model is beyond what the current
     model's own scatter gives (``null_gain_pvalues``: a parametric bootstrap, family-wise
-    p-value below ``ALPHA`` over the options of the step), and each of its new causes is
-    located (its profile chi^2 at the baseline value at least the chi^2(1) quantile of the
-    step's family-wise level above the minimum; a search not open at both ends).  The gain's
-    intervals are the paired cell bootstrap's, at the family-wise level over the options
-    (min-P, ``family_level``).  A pair must also beat each of its members alone under every
-    scheme (those intervals above 0).  The best
+    p-value below ``ALPHA`` over the options of the step) *and* holds when the cells are
+    resampled (the paired cell bootstrap's one-sided ``ALPHA`` bound above 0: the parametric
+    null cannot see a model error that is not noise -- a grid's interpolation, a cause that
+    mimics another -- and a gain that rests on a few cells fails here), and each of its new
+    causes is located (its profile chi^2 at the baseline value at least the chi^2(1) quantile
+    of the step's family-wise level, Bonferroni over the options, above the minimum; a search
+    not open at both ends).  A pair must also beat each of its members alone under every
+    scheme (the cell bootstrap's intervals at that level above 0).  The best
     admissible single is taken unless an admissible pair beats it under every scheme; the
     selection stops when nothing is admissible.  Options are ranked by the held-out log-RMSE
     of the first scheme."""
@@ -629,16 +631,12 @@ def forward_selection(data: CellData, candidates: list[str] | None = None, *,
                         continue  # one axis (two frame formations, two re-calibrated choices)
         n_tests = len(singles) + len(pairs)
         options = [o for _, o in singles] + [o for _, o in pairs]
-        # one-sided level of each interval, per scheme: family-wise ALPHA over the options,
-        # adjusted for their correlation from the joint bootstrap (min-P)
-        qs = {k: 100.0 * family_level([current["schemes"][k]["boot"] - o["schemes"][k]["boot"]
-                                       for o in options], ALPHA / 2.0) for k in schemes}
-        q = min(qs.values())
-        chi2_bar = float(_chi2.ppf(1.0 - 2.0 * q / 100.0, 1))
+        q = 100.0 * ALPHA / 2.0 / n_tests           # one-sided, Bonferroni over the options
+        chi2_bar = float(_chi2.ppf(1.0 - ALPHA / n_tests, 1))
         by_name = dict(singles)
 
-        def gain_ci(o, ref):
-            return {k: _ci(ref["schemes"][k]["boot"] - o["schemes"][k]["boot"], qs[k])
+        def gain_ci(o, ref, level=q):
+            return {k: _ci(ref["schemes"][k]["boot"] - o["schemes"][k]["boot"], level)
                     for k in schemes}
 
         def is_located(o, new):
@@ -657,7 +655,12 @@ def forward_selection(data: CellData, candidates: list[str] | None = None, *,
                          "located": is_located(o, (a, b)),
                          "p": {k: float(v[i]) for k, v in pvals.items()}, "admissible": False})
         for r in rows:
-            ok = r["located"] and all(p < ALPHA for p in r["p"].values())
+            # the gain beyond the current model's scatter (family-wise, parametric) and not
+            # resting on a few cells (the cells resampled: one-sided ALPHA, per option)
+            r["gain_low_one_sided"] = {k: ci[0] for k, ci in
+                                       gain_ci(r["o"], current, 100.0 * ALPHA).items()}
+            ok = (r["located"] and all(p < ALPHA for p in r["p"].values())
+                  and all(lo > 0.0 for lo in r["gain_low_one_sided"].values()))
             if len(r["option"]) == 2:
                 ok = ok and all(ci[0] > 0.0 for m in r["over_single"].values()
                                 for ci in m.values())
@@ -684,8 +687,7 @@ def forward_selection(data: CellData, candidates: list[str] | None = None, *,
                 "gain_by_scheme": {k: current["schemes"][k]["heldout"] - v["heldout"]
                                    for k, v in o["schemes"].items()},
                 "n_options": n_tests, "interval_level": 1.0 - 2.0 * q / 100.0,
-                "interval_level_by_scheme": {k: 1.0 - 2.0 * v / 100.0 for k, v in qs.items()},
-                "bonferroni_level": 1.0 - ALPHA / n_tests,
+                "gain_low_one_sided": lead["gain_low_one_sided"],
                 "chi2_located": chi2_bar,
                 "chi2": o["fit"].chi2_min, "not_located": unlocated,
                 "ties": [" + ".join(r["option"]) for r in rows if r is not lead
@@ -701,6 +703,7 @@ def forward_selection(data: CellData, candidates: list[str] | None = None, *,
                                                   for k, v in r["o"]["schemes"].items()},
                             "gain_ci_low_by_scheme": {k: ci[0] for k, ci in r["gain_ci"].items()},
                             "p_family_by_scheme": r["p"],
+                            "gain_low_one_sided": r["gain_low_one_sided"],
                             "located": r["located"], "admissible": r["admissible"]}
                            for r in sorted(rows, key=lambda r: r["o"]["heldout"])],
                 "kept": best is not None}
@@ -828,30 +831,6 @@ def null_gain_pvalues(data: CellData, current: dict, options: list[dict],
         min_p = p_null.min(axis=1)
         out[k] = np.array([(1.0 + np.sum(min_p <= p)) / (n_draws + 1.0) for p in p_obs])
     return out
-
-
-def family_level(gains: list[np.ndarray], alpha: float) -> float:
-    """The one-sided level a* of each option's percentile bound such that, over the joint
-    bootstrap of the options' gains (one array a option, the same resampled cells in each),
-    the chance that *any* option's resampled gain falls below its own a*-quantile is
-    ``alpha`` (Westfall & Young's min-P adjustment, 1993, "Resampling-based multiple
-    testing", ch. 2).  It lies between Bonferroni's alpha / n (independent options) and alpha
-    (one option); the options of a step are strongly correlated -- a cause alone and with a
-    partner read the same cells -- so Bonferroni over them is needlessly strict."""
-    g = np.column_stack([np.asarray(x, float) for x in gains])
-    g = g[np.all(np.isfinite(g), axis=1)]
-    n, m = g.shape
-    if n == 0 or m == 0:
-        return alpha
-    if m == 1:
-        return alpha
-    # each option's marginal rank (its empirical CDF at the resampled value), then the
-    # smallest over options in each resample: its alpha-quantile is a*
-    from scipy.stats import rankdata
-
-    u = rankdata(g, axis=0, method="max") / n
-    a = float(np.quantile(u.min(axis=1), alpha))
-    return min(max(a, alpha / m), alpha)
 
 
 def _ci(x, q: float = 2.5) -> list[float]:

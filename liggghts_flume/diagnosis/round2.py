@@ -353,11 +353,16 @@ def _selection_lines(path: list, steps: list, selected: list) -> list[str]:
                      + f" | {gains} | {'yes' if s['kept'] else 'no'} | {plaus or '-'} |")
     for s in steps:
         pf = s.get("p_family_by_scheme", {})
+        lo = s.get("gain_low_one_sided", {})
+        a = s.get("alpha", 0.05)
         lines.append(f"\nStep {s['step']}: {s['n_options']} options (singles and pairs); "
-                     f"the lead's family-wise p of its held-out gain "
-                     + ", ".join(f"{k} {v:.4f}" for k, v in pf.items())
-                     + f" (kept below {s.get('alpha', 0.05):g} under every scheme); intervals "
-                     f"at {s['interval_level']:.4f}, located at chi² {s['chi2_located']:.2f}."
+                     f"the lead's held-out gain: family-wise p against the current model's "
+                     f"scatter " + ", ".join(f"{k} {v:.4f}" for k, v in pf.items())
+                     + f" (kept: below {a:g}), lower bound with the cells resampled "
+                     + ", ".join(f"{k} {v:.3f}" for k, v in lo.items())
+                     + f" (kept: above 0, one-sided {1 - a:.0%}), under every scheme; "
+                     f"intervals at {s['interval_level']:.4f}, located at chi² "
+                     f"{s['chi2_located']:.2f}."
                      + (f" Not located: {', '.join(s['not_located'])}." if s.get("not_located")
                         else "")
                      + (f" Not separated from the lead (held-out difference within its "
@@ -368,8 +373,9 @@ def _selection_lines(path: list, steps: list, selected: list) -> list[str]:
             lines.append(f"A pair was kept: {s['added']} beat the model before them and each "
                          f"of the two alone (lowest bound of the gain over each alone: {over}).")
     lines += ["", "Selected:" if selected else
-              "Selected: nothing (no option's held-out gain is beyond what the current "
-              "model's own scatter gives, family-wise, under every held-out scheme)."]
+              "Selected: nothing (no located option's held-out gain is both beyond what the "
+              "current model's own scatter gives, family-wise, and above 0 with the cells "
+              "resampled, under every held-out scheme)."]
     for s in selected:
         ci = s["ci"]
         lines.append(f"- **{s['cause']}** = {_fmt(s['estimate'])}"
