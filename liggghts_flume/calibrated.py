@@ -23,7 +23,7 @@ import tomli_w
 
 from .atomic import write_text
 from .calfile import load as _load_checked
-from .constants import SHAPES
+from .constants import MAX_SPHERES_PER_CLUMP, SHAPES
 from .contact import NORMAL_LAWS, ROLLING_MODELS, ContactModel, damping_ratio_from_cor
 from .errors import FlumeInputError, ReadError, check_choice, check_int
 from .paths import data_path
@@ -64,7 +64,7 @@ def calibration_model(path: Path | str | None = None) -> dict:
     out = {**MODEL_DEFAULTS, **sec}
     check_choice("normal_law", out["normal_law"], NORMAL_LAWS)
     check_choice("rolling_model", out["rolling_model"], ROLLING_MODELS)
-    check_int("spheres_per_clump", out["spheres_per_clump"], 1, 200)
+    check_int("spheres_per_clump", out["spheres_per_clump"], 1, MAX_SPHERES_PER_CLUMP)
     return out
 
 

@@ -29,14 +29,16 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import errno
 import json
 import logging
 import shlex
 import sys
 from pathlib import Path
 
-from .errors import (FlumeError, FlumeInputError, Interrupted, ReadError, SolverFailed,
-                     SolverNotFound, check_int, check_writable)
+from .constants import MAX_SPHERES_PER_CLUMP
+from .errors import (FlumeError, FlumeInputError, Interrupted, ReadError, RunsFailed,
+                     SolverFailed, SolverNotFound, check_int, check_nonempty, check_writable)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -358,6 +360,15 @@ def cmd_calibrate(a) -> int:
     if a.quick:                              # a smoke test never replaces inputs/calibrated.toml
         out = out / "quick"
         path = out / "calibrated.toml"
+    shapes = calibrated.SHAPES
+    if a.shapes is not None:
+        shapes = tuple(x.strip() for x in a.shapes.split(","))
+        for x in shapes:
+            if x not in calibrated.SHAPES:
+                raise FlumeInputError("--shapes", a.shapes, "a comma-separated list of "
+                                      + ", ".join(calibrated.SHAPES))
+    if a.spheres_per_clump is not None:          # checked before the file is started
+        check_int("spheres_per_clump", a.spheres_per_clump, 1, MAX_SPHERES_PER_CLUMP)
     model = {"normal_law": a.law, "rolling_model": a.rolling_model,
              "spheres_per_clump": a.spheres_per_clump}
     if path is not None:
@@ -367,7 +378,6 @@ def cmd_calibrate(a) -> int:
                               "with --calibration FILE (inputs/calibrated.toml is the "
                               "default model's)")
     n_clump = calibrated.calibration_model(path)["spheres_per_clump"]
-    shapes = tuple(a.shapes.split(",")) if a.shapes else calibrated.SHAPES
     if a.test == "drop":
         plan = cal.DropPlan.quick() if a.quick else cal.DropPlan()
         plan = dataclasses.replace(plan, shapes=shapes, spheres_per_clump=n_clump,
@@ -703,6 +713,9 @@ def cmd_criticize(a) -> int:
     from .diagnosis import features as F
     from .diagnosis.round2 import criticize
 
+    if a.merge_store is not None and not Path(a.merge_store).is_dir():
+        # a missing store is not an empty one: it would add nothing and say so as a success
+        raise FlumeInputError("--merge-store", a.merge_store, "an existing run store directory")
     for flag, used in (("--variant", a.variant), ("--from-store", a.from_store),
                        ("--workers", a.workers is not None)):
         if used and not a.rerun:
@@ -759,8 +772,12 @@ def cmd_criticize(a) -> int:
 
 
 def cmd_recalibrate(a) -> int:
-    from .diagnosis.recalibrated import main
+    from .diagnosis.recalibrated import RECALIBRATIONS, main
 
+    known = [r.name for r in RECALIBRATIONS]
+    for n in a.names:                  # an unknown name would silently select nothing
+        if n not in known:
+            raise FlumeInputError("variant", n, "one of " + ", ".join(known))
     argv = list(a.names) + ["--store", a.store] + (["--workers", str(a.workers)]
                                                    if a.workers else [])
     return main(argv + (["--calibrate-only"] if a.calibrate_only else []))
@@ -790,11 +807,13 @@ def cmd_diagnose(a) -> int:
                               f"Tables 2-3) has only cells of --scenario paper, not of "
                               f"{a.scenario!r} (flume synthesize makes one)")
     read_measured(a.measured, sc)          # the whole file checked before any run
-    causes = [c.strip() for c in a.causes.split(",")] if a.causes else None
+    causes = [c.strip() for c in a.causes.split(",")] if a.causes is not None else None
     if causes:
         from .diagnosis.causes import get_cause
 
         for c in causes:
+            if not c:                        # "a,,b": an empty name is no cause
+                raise FlumeInputError("--causes", a.causes, "a comma-separated list of causes")
             get_cause(c)
     rep = diagnose(a.measured, a.scenario, out_dir=a.out, causes=causes, store_root=a.store,
                    workers=a.workers)
@@ -833,8 +852,21 @@ def cmd_store(a) -> int:
     return 1 if n_removable else 0
 
 
+# the positional arguments (named as they are, not as --options, in an error)
+_POSITIONAL = ("file", "sweep_file", "sweep_dir", "run_dir", "names", "test", "action")
+# OS errors of a file the user named or a disk the run writes to: one line, not a traceback
+# (any other OSError is a bug and keeps its traceback)
+_FILE_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM,
+                errno.EISDIR, errno.ENOTDIR, errno.ENAMETOOLONG}
+
+
 def _check_args(a) -> None:
-    """Counts are >= 1 and output paths writable: checked before anything runs or is made."""
+    """No option is empty, counts are >= 1 and output paths writable: checked before
+    anything runs or is made."""
+    for name, value in vars(a).items():
+        flag = name if name in _POSITIONAL else f"--{name.replace('_', '-')}"
+        for v in (value if isinstance(value, list) else [value]):
+            check_nonempty(flag, v)
     for name in getattr(a, "counts", ()):
         value = getattr(a, name, None)
         if value is not None:
@@ -872,9 +904,11 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def handled(call, command: str) -> int:
-    """The one top-level handler: a project error -> its message, exit 2; a LIGGGHTS failure
-    -> its error line and run directory, exit 3; SIGINT/SIGTERM -> what finished and how to
-    resume, exit 130/143; anything else is a bug and keeps its traceback."""
+    """The one top-level handler: a project error -> its message, exit 2 (also a file that
+    cannot be written: a full disk, a read-only or wrong-kind path); a LIGGGHTS failure -> its
+    error line and run directory, exit 3; some runs of a study failed -> which, exit 4;
+    SIGINT/SIGTERM -> what finished and how to resume, exit 130/143; anything else is a bug
+    and keeps its traceback."""
     from .interrupts import EXIT_CODES, handle_signals
 
     _setup_logging()
@@ -896,8 +930,19 @@ def handled(call, command: str) -> int:
     except SolverNotFound as err:
         print(f"flume: {err}", file=sys.stderr)
         return 3
+    except RunsFailed as err:
+        # the runs that finished are kept and their rows written; the others are listed
+        print(f"flume: incomplete: {err}", file=sys.stderr)
+        return 4
     except FlumeError as err:
         print(f"flume: error: {err}", file=sys.stderr)
+        return 2
+    except OSError as err:
+        if err.errno not in _FILE_ERRNOS:
+            raise
+        where = err.filename if err.filename is not None else "a file"
+        print(f"flume: error: {where}: {err.strerror or err} (nothing half-written is left: "
+              "free the space or choose another path, then run again)", file=sys.stderr)
         return 2
 
 

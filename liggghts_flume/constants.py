@@ -6,8 +6,13 @@
 * ``MAX_DAMPING_RATIO``: the largest normal damping ratio a calibration sweeps, 0.685 --
   LIGGGHTS' ``hooke`` needs an input restitution above 0.05, i.e. a damping ratio below 0.690
   (Eq. 19).
+* ``MAX_SPHERES_PER_CLUMP``: the finest clump resolution any verb accepts (run, stones,
+  calibrate, the packer): 200 spheres a template.  One bound for every verb, so a clump
+  ``flume stones`` shows is one ``flume run`` can run; the paper's clumps have 12, the
+  criticism tried 24, and the packing time grows about linearly beyond.
 """
 
 GRAVITY_M_S2 = 9.81
 SHAPES = ("clumps", "spheres")
 MAX_DAMPING_RATIO = 0.685
+MAX_SPHERES_PER_CLUMP = 200

@@ -149,6 +149,29 @@ def check_choice(name: str, value, choices) -> object:
     return value
 
 
+NAME_ALLOWED = ("a name of letters, digits, '.', '_' and '-' (no path separator, no '..'; "
+                "it becomes a file name)")
+
+
+def check_name(name: str, value) -> str:
+    """``value`` if it can be a file name of its own: a name that becomes a path (a model's,
+    a variant's) may not climb out of its directory or name a subdirectory."""
+    import re
+
+    if (not isinstance(value, str) or not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9._-]*", value)
+            or ".." in value):
+        raise FlumeInputError(name, value, NAME_ALLOWED)
+    return value
+
+
+def check_nonempty(name: str, value) -> str:
+    """An option given an empty value is an error, never "the default" or "all"."""
+    if isinstance(value, str) and not value.strip():
+        raise FlumeInputError(name, value, "a non-empty value (leave the option out for its "
+                              "default)")
+    return value
+
+
 def check_writable(name: str, path, kind: str = "dir") -> Path:
     """``path`` if a directory (``kind="dir"``) or a file (``"file"``) can be made or written
     there: its nearest existing ancestor is a writable directory.  Nothing is created."""

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 from .calfile import require
 from . import calibrated as _calibrated
 from .calibrated import SHAPES, calibrated_contact, read_calibrated
+from .constants import MAX_SPHERES_PER_CLUMP
 from .contact import ContactModel
 from .errors import check_choice, check_int, check_positive, check_range, FlumeInputError
 from .geometry import Flume
@@ -49,12 +50,17 @@ class RunControl:
     def __post_init__(self):
         check_range("settle_time_s", self.settle_time_s, 0.0, 10.0, lo_open=True, unit="s")
         check_positive("settle_tau_s", self.settle_tau_s, "s")
+        check_range("check_interval_s", self.check_interval_s, 0.0, 60.0, lo_open=True, unit="s")
         check_range("max_time_s", self.max_time_s, 0.0, 60.0, lo_open=True, unit="s")
+        if self.max_time_s < self.check_interval_s:
+            # a run shorter than one rest check ends before anything is checked: the limit
+            # is named as the value the user set, not as the interval they never touched
+            raise FlumeInputError("max_time_s", self.max_time_s,
+                                  f"a number in [{self.check_interval_s:g}, 60] s (at least one "
+                                  f"rest check: check_interval_s = {self.check_interval_s:g} s)")
         check_range("min_time_s", self.min_time_s, 0.0, self.max_time_s, unit="s")
         check_positive("quench_time_s", self.quench_time_s, "s")
         check_positive("rest_speed_m_s", self.rest_speed_m_s, "m/s")
-        check_range("check_interval_s", self.check_interval_s, 0.0, self.max_time_s, lo_open=True,
-                    unit="s")
         check_range("force_rate_hz", self.force_rate_hz, 10000.0, 1e6, unit="Hz")
         for name in ("contacts_fast_hz", "contacts_slow_hz", "body_rate_hz", "particle_rate_hz",
                      "thermo_rate_hz", "timeout_s"):
@@ -103,7 +109,7 @@ class Scenario:
             raise FlumeInputError("contact", type(self.contact).__name__, "a ContactModel or None")
         # integers only: seed=2.0 would hash to a run of its own, the same as seed=2's
         _integer("seed", self.seed, 0, 2**31 - 1)
-        _integer("spheres_per_clump", self.spheres_per_clump, 1, 200)
+        _integer("spheres_per_clump", self.spheres_per_clump, 1, MAX_SPHERES_PER_CLUMP)
         if self.n_stones is not None:
             _integer("n_stones", self.n_stones, 1, cluster_spec(self.cluster).n_stones)
         if not isinstance(self.flume, Flume):

@@ -104,7 +104,10 @@ def read_toml(path: Path | str, kind: str) -> tuple[Path, str, dict]:
     path = Path(path)
     if not path.is_file():
         raise FlumeInputError(kind, str(path), "an existing .toml file")
-    text = path.read_text()
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise ReadError(f"{path}: not a TOML file (not UTF-8 text: byte {exc.start})") from None
     try:
         return path, text, tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -262,7 +265,15 @@ def _sizes(cl: dict, where: str, base_dir: Path) -> np.ndarray | None:
         if not p.is_file():
             raise FlumeInputError(f"{where}: [cluster] sizes_csv", cl["sizes_csv"],
                                   f"a CSV file (looked for {p})")
-        df = pd.read_csv(p)
+        try:
+            df = pd.read_csv(p, encoding="utf-8")
+        except pd.errors.EmptyDataError:
+            raise FlumeInputError(f"{where}: [cluster] sizes_csv", cl["sizes_csv"],
+                                  f"a CSV with a column d_eq_m ({p} is empty)") from None
+        except (UnicodeDecodeError, pd.errors.ParserError) as exc:
+            raise FlumeInputError(f"{where}: [cluster] sizes_csv", cl["sizes_csv"],
+                                  f"a CSV with a column d_eq_m ({p} is not CSV text: "
+                                  f"{str(exc).splitlines()[0]})") from None
         if "d_eq_m" not in df.columns:
             raise FlumeInputError(f"{where}: [cluster] sizes_csv", cl["sizes_csv"],
                                   "a CSV with a column d_eq_m (volume-equivalent diameter, m; "
@@ -309,10 +320,7 @@ def _contact(doc: dict, shape: str, where: str, base_dir: Path) -> ContactModel:
         if not p.is_file():
             raise FlumeInputError(f"{where}: [contact] file", str(p),
                                   "a TOML file of ContactModel fields")
-        try:
-            fdoc = tomllib.loads(p.read_text())
-        except tomllib.TOMLDecodeError as exc:
-            raise ReadError(f"{p}: not a TOML file ({exc})") from None
+        fdoc = read_toml(p, f"{where}: [contact] file")[2]
         allowed = [f.name for f in dataclasses.fields(ContactModel)]
         for k, v in fdoc.items():
             if k not in allowed:

@@ -20,8 +20,10 @@ from pathlib import Path
 import pytest
 
 from liggghts_flume.cli import main
+from liggghts_flume.sweep.rows import ROW_COLUMNS as _ROW
 
 CALIBRATED = (Path(__file__).resolve().parent.parent / "inputs" / "calibrated.toml").read_text()
+REPORT = Path(__file__).resolve().parent.parent / "results" / "diagnosis" / "report.json"
 MEASURED_OK = ("cluster,angle_deg,offset_m,location,test,force_N\n"
                "C1,45,0,wall,1,80\nC1,45,0,wall,2,90\n")
 
@@ -74,7 +76,51 @@ def _files(root: Path) -> dict[str, Path]:
     (dam / "manifest.json").write_text(json.dumps(manifest))
     (dam / "forces.txt").write_text("# t wall\n0.0 1.0\n")          # cut at a line boundary
     f["damaged_run"] = dam
+    _files_29(root, put, f)
     return f
+
+
+def _files_29(root: Path, put, f) -> None:
+    """Issue 29's files: the faults a hostile trial found."""
+    put("window_100.toml", "[sensor]\nwindow_s = 100.0\n")
+    put("window_1e-9.toml", "[sensor]\nwindow_s = 1e-9\n")
+    put("rate_1e9.toml", "[sensor]\nrate_hz = 1e9\n")
+    put("small_box.toml", "[release]\nbox_length_m = 0.05\nbox_height_m = 0.05\n")
+    put("empty.csv", "")
+    put("sizes_empty.toml", '[cluster]\nname = "mine"\nsizes_csv = "empty.csv"\n')
+    put("sizes_binary.toml", '[cluster]\nname = "mine"\nsizes_csv = "binary.csv"\n')
+    put("foreign.csv", "a,b\n1,2\n")
+    put("sweep_binary_base.toml", 'base = "binary.toml"\n')
+    put("sweep_small_box.toml", 'combine = "zip"\n[base.stones]\nshape = "spheres"\n'
+        '[vary]\n"release.box_length_m" = [0.05, 0.30]\n'
+        '"release.box_height_m" = [0.05, 0.30]\n')
+    put("report.json", REPORT.read_text())
+    f["features"] = REPORT.parent / "features.csv.gz"
+    put("sweep_window.toml", '[base.sensor]\nwindow_s = 100.0\n[vary]\n"wall.offset_m" = [0.0]\n')
+    put("c1_only.csv", "cluster,angle_deg,offset_m,location,test,force_N\n"
+        + "".join(f"C1,{a},{o},wall,{t},{80 + t}\n" for a in (30, 45, 60)
+                  for o in (0.0, 0.25) for t in (1, 2, 3)))
+    # sweep directories for `flume chart`
+    cols = ["case", "wall.offset_m", "seed", "shape", *_ROW]
+    row = dict.fromkeys(_ROW, 10.0)
+    row.update(sensor="s", created_utc="2026-01-01T00:00:00+00:00", run_dir="runs/flume-x")
+    sweep = {"sweep_file": "s.toml", "pad": {}, "varied": ["wall.offset_m"], "sensor": "s",
+             "model": "baseline", "shape": "spheres"}
+    for name, forces, sweep_json in (("sweep_negative", (-500.0, float("nan")), sweep),
+                                     ("sweep_corrupt_json", (100.0, 120.0), None),
+                                     ("sweep_empty_csv", None, sweep)):
+        d = root / "in" / name
+        d.mkdir()
+        if forces is None:
+            (d / "runs.csv").write_text("")
+        else:
+            import pandas as pd
+            rows = [dict(row, case=i + 1, seed=1, shape="spheres", sensed_peak_N=v,
+                         **{"wall.offset_m": 0.5 * i}) for i, v in enumerate(forces)]
+            pd.DataFrame(rows, columns=cols).to_csv(d / "runs.csv", index=False)
+        (d / "sweep.json").write_text("{not json" if sweep_json is None
+                                      else json.dumps(sweep_json))
+        f[name] = d
 
 
 # (id, argv with {name} placeholders for the files above and {tmp} for the test directory,
@@ -221,6 +267,75 @@ CLI = [
                                  "{base_contact.toml}"], 2, E + r"--base=.* not with --from-runs"),
     ("store-verb-choice", ["store", "wipe"], 2, E + r"argument action: .*wipe"),
     ("store-missing", ["store", "check", "--store", "{tmp}/nosuch"], 2, E + r"--store=.*nosuch.*not allowed"),
+    # issue 29: the faults a hostile trial found
+    ("run-file-window-100", ["run", "{window_100.toml}", "--store", "{tmp}/s"], 2,
+     E + r".*window_100.toml: \[sensor\] window_s=100.0 is not allowed: .*shorter than the run"),
+    ("run-file-window-1e-9", ["run", "{window_1e-9.toml}", "--store", "{tmp}/s"], 2,
+     E + r".*window_1e-9.toml: \[sensor\] window_s=1e-09 is not allowed: .*force series"),
+    ("run-file-rate-1e9", ["run", "{rate_1e9.toml}", "--store", "{tmp}/s"], 2,
+     E + r".*rate_1e9.toml: \[sensor\] rate_hz=1000000000.0 is not allowed"),
+    ("run-file-release-box-too-small", ["run", "{small_box.toml}", "--store", "{tmp}/s"], 2,
+     E + r".*small_box.toml: \[release\] box_length_m=0.05 is not allowed: .*cluster"),
+    ("run-file-binary", ["run", "{binary.toml}", "--store", "{tmp}/s"], 2,
+     E + r".*binary.toml: not a (UTF-8 )?TOML file"),
+    ("run-file-sizes-empty", ["run", "{sizes_empty.toml}", "--store", "{tmp}/s"], 2,
+     E + r".*\[cluster\] sizes_csv='empty.csv' is not allowed: .*empty"),
+    ("run-file-sizes-binary", ["run", "{sizes_binary.toml}", "--store", "{tmp}/s"], 2,
+     E + r".*\[cluster\] sizes_csv='binary.csv' is not allowed: a CSV"),
+    ("run-max-time-1e-9", ["run", "--max-time", "1e-9"], 2, E + r"max_time_s=1e-09 is not allowed"),
+    ("run-model-path-name", ["run", "--model", "../../x"], 2, E + r"model='../../x' is not allowed"),
+    ("run-store-empty", ["run", "--store", ""], 2, E + r"--store='' is not allowed: a non-empty"),
+    ("sweep-binary", ["sweep", "{binary.toml}", "--check"], 2, E + r".*binary.toml: not a"),
+    ("sweep-binary-base", ["sweep", "{sweep_binary_base.toml}", "--check"], 2,
+     E + r".*binary.toml: not a"),
+    ("sweep-check-small-box", ["sweep", "{sweep_small_box.toml}", "--check"], 2,
+     E + r".*case 1 .*\[release\] box_length_m=0.05 is not allowed"),
+    ("sweep-check-window", ["sweep", "{sweep_window.toml}", "--check"], 2,
+     E + r".*\[sensor\] window_s=100.0 is not allowed"),
+    ("sweep-out-under-file", ["sweep", "{sweep_window.toml}", "--out", "{a_file}/o"], 2,
+     E + r"--out=.*writable"),
+    ("init-under-file", ["init", "{a_file}/x.toml"], 2, E + r"file=.*is not allowed: .*writable"),
+    ("init-directory", ["init", "{tmp}/in", "--force"], 2, E + r"file=.*is not allowed: .*writable file"),
+    ("init-empty-name", ["init", ""], 2, E + r"file='' is not allowed: a non-empty"),
+    ("chart-negative-nan", ["chart", "{sweep_negative}", "--out", "{tmp}/o"], 2,
+     E + r".*runs.csv: .*sensed_peak_N.*(-500|nan)"),
+    ("chart-corrupt-sweep-json", ["chart", "{sweep_corrupt_json}", "--out", "{tmp}/o"], 2,
+     E + r".*sweep.json: not JSON"),
+    ("chart-empty-runs-csv", ["chart", "{sweep_empty_csv}", "--out", "{tmp}/o"], 2,
+     E + r".*runs.csv: (empty|no rows)"),
+    ("chart-out-under-file", ["chart", "{sweep_negative}", "--out", "{a_file}/o"], 2,
+     E + r"--out=.*writable"),
+    ("campaign-from-runs-empty", ["campaign", "--from-runs", "{empty.csv}", "--out", "{tmp}/c"], 2,
+     E + r".*empty.csv: .*empty"),
+    ("campaign-from-runs-foreign", ["campaign", "--from-runs", "{foreign.csv}", "--out",
+                                    "{tmp}/c"], 2, E + r".*foreign.csv: .*run_dir"),
+    ("recalibrate-unknown", ["recalibrate", "nosuch=1", "--store", "{tmp}/s"], 2,
+     E + r"variant='nosuch=1' is not allowed: one of"),
+    ("recalibrate-unknown-value", ["recalibrate", "contact_law=foo", "--store", "{tmp}/s"], 2,
+     E + r"variant='contact_law=foo' is not allowed"),
+    ("adopt-name-traversal", ["adopt", "--report", "{report.json}", "--name", "../../evil",
+                              "--allow-implausible"], 2,
+     E + r"--name='../../evil' is not allowed: a name"),
+    ("adopt-name-separator", ["adopt", "--report", "{report.json}", "--name", "a/b",
+                              "--allow-implausible"], 2,
+     E + r"--name='a/b' is not allowed: a name"),
+    ("criticize-one-cluster", ["criticize", "--measured", "{c1_only.csv}", "--features", "{features}",
+                               "--out", "{tmp}/c",
+                               "--bootstrap", "20"], 2,
+     E + r".*c1_only.csv.* is not allowed: .*both"),
+    ("criticize-merge-store-missing", ["criticize", "--merge-store", "{tmp}/nosuch", "--features",
+                                       "{features}", "--out",
+                                       "{tmp}/c"], 2, E + r"--merge-store=.*nosuch.*not allowed"),
+    ("calibrate-shapes-empty", ["calibrate", "drop", "--quick", "--shapes", "", "--out",
+                                "{tmp}/c"], 2, E + r"--shapes='' is not allowed"),
+    ("calibrate-shapes-unknown", ["calibrate", "drop", "--quick", "--shapes", "cubes", "--out",
+                                  "{tmp}/c"], 2, E + r"--shapes='cubes' is not allowed"),
+    ("calibrate-spc-300", ["calibrate", "drop", "--quick", "--spheres-per-clump", "300",
+                           "--out", "{tmp}/c"], 2, E + r"spheres_per_clump=300 is not allowed"),
+    ("diagnose-causes-empty", ["diagnose", "--measured", "{measured_ok.csv}", "--out", "{tmp}/d",
+                               "--causes", ""], 2, E + r"--causes='' is not allowed"),
+    ("stones-spc-300", ["stones", "--spheres-per-clump", "300"], 2,
+     E + r"spheres_per_clump=300 is not allowed: an integer in \[1, 200\]"),
 ]
 
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..calibrated import SHAPES
-from ..constants import MAX_DAMPING_RATIO
+from ..constants import MAX_DAMPING_RATIO, MAX_SPHERES_PER_CLUMP
 from ..contact import ContactModel
 from ..errors import FlumeInputError, check_choice, check_int, check_range
 from ..experiments.drop import DropTest
@@ -40,7 +40,7 @@ class DropPlan:
     spheres_per_clump: int = 12            # the clump resolution calibrated
 
     def __post_init__(self):
-        check_int("spheres_per_clump", self.spheres_per_clump, 1, 200)
+        check_int("spheres_per_clump", self.spheres_per_clump, 1, MAX_SPHERES_PER_CLUMP)
         if not self.damping_ratios:
             raise FlumeInputError("damping_ratios", self.damping_ratios, "at least one value")
         for s in self.shapes:
@@ -94,7 +94,7 @@ class HeapPlan:
     spheres_per_clump: int = 12               # the clump resolution calibrated
 
     def __post_init__(self):
-        check_int("spheres_per_clump", self.spheres_per_clump, 1, 200)
+        check_int("spheres_per_clump", self.spheres_per_clump, 1, MAX_SPHERES_PER_CLUMP)
         if not self.frictions or not self.seeds or not self.verify_seeds:
             raise FlumeInputError("frictions/seeds", (self.frictions, self.seeds),
                                   "at least one friction and one seed")

@@ -504,6 +504,11 @@ def held_out(data: CellData, model: Model, *, pts=None, pred=None, cells=None, f
     c2cells = chi2_matrix(data, mu[:, idx], n[:, idx])
     for lab in np.unique(folds):
         test, train = np.flatnonzero(folds == lab), np.flatnonzero(folds != lab)
+        if train.size == 0 or not np.isfinite(c2cells[:, train]).any():
+            # nansum of nothing is 0 for every point: the grid's first would "win"
+            raise FlumeInputError("folds", sorted(map(str, np.unique(folds))),
+                                  f"two or more folds with data: holding out {lab} leaves no "
+                                  "cell to fit on, so no held-out figure exists")
         c2 = np.nansum(c2cells[:, train], axis=1)
         f = summarize(model, pts, c2)
         j = int(np.argmin(c2))              # predict with the training fit's best point

@@ -55,6 +55,10 @@ def main(argv=None) -> int:
     p.add_argument("--workers", type=int, default=None)
     p.add_argument("--calibrate-only", action="store_true")
     a = p.parse_args(argv)
+    unknown = [n for n in a.names if n not in {r.name for r in RECALIBRATIONS}]
+    if unknown:
+        p.error(f"unknown variant {unknown[0]!r} (one of "
+                + ", ".join(r.name for r in RECALIBRATIONS) + ")")
     recs = [r for r in RECALIBRATIONS if not a.names or r.name in a.names]
     for r in recs:
         t0 = time.monotonic()

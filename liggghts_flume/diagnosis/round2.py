@@ -53,6 +53,14 @@ def criticize(features: pd.DataFrame, out_dir: Path | str | None = None, *,
               fold_by: str = FOLD_BY, candidates: list[str] | None = None) -> dict:
     t0 = time.monotonic()
     cells, s2_lab, lab_dof = measured_cells(measured_path, fold_by)
+    folds = sorted(cells["fold"].astype(str).unique())
+    if len(folds) < 2:
+        # a held-out score fits on the other folds: with one, the training set is empty and
+        # any grid point "wins" (issue 29: one cluster's cells gave a made-up 0.710 -> 0.385)
+        raise FlumeInputError("measured", str(measured_path or "Tables 2-3"),
+                              f"cells of at least two {fold_by} values (both C1 and C2 for the "
+                              f"paper's cells; found only {', '.join(folds) or 'none'}): a "
+                              "held-out score needs a training fold")
     data = joint.build(cells, features, s2_lab=s2_lab)
     single = []
     names = joint.available_causes(data) if candidates is None else list(candidates)

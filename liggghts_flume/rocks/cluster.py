@@ -28,6 +28,7 @@ import numpy as np
 import pandas as pd
 
 from ..atomic import write_bytes
+from ..constants import MAX_SPHERES_PER_CLUMP
 from ..errors import FlumeInputError, check_choice, check_int, check_range
 from .gradation import fit_gradation, generate_stone_sizes, rng_for
 from . import packing as packing_module
@@ -206,7 +207,7 @@ def build_cluster(name: str | ClusterSpec = "C1", representation: str = "clumps"
                               f"at most {spec.n_stones // size_classes} shapes for {size_classes} size classes "
                               f"of {spec.n_stones} stones (every template needs a stone)")
     if representation == "clumps":
-        spheres_per_clump = check_int("spheres_per_clump", spheres_per_clump, 1, 500)
+        spheres_per_clump = check_int("spheres_per_clump", spheres_per_clump, 1, MAX_SPHERES_PER_CLUMP)
         check_range("min_radius_ratio", min_radius_ratio, 0.0, 1.0)
 
     d = generate_stone_sizes(spec, seed)

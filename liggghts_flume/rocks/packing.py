@@ -34,6 +34,7 @@ import trimesh
 from scipy import ndimage
 from scipy.optimize import brentq
 
+from ..constants import MAX_SPHERES_PER_CLUMP
 from ..errors import FlumeInputError, check_int, check_range
 
 _SEGMENTS = 48
@@ -122,7 +123,7 @@ def pack_spheres(mesh: trimesh.Trimesh, n_spheres: int = 12, min_radius_ratio: f
 
     ``resolution`` is the number of voxels across the mesh's shortest bounding-box edge.
     """
-    n_spheres = check_int("spheres_per_clump", n_spheres, 1, 500)
+    n_spheres = check_int("spheres_per_clump", n_spheres, 1, MAX_SPHERES_PER_CLUMP)
     min_radius_ratio = check_range("min_radius_ratio", min_radius_ratio, 0.0, 1.0)
     overlap = check_range("overlap", overlap, 0.0, 1.0, hi_open=True)
     resolution = check_int("resolution", resolution, 8, 400)

@@ -29,7 +29,6 @@ import itertools
 import json
 import os
 import time
-import tomllib
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
@@ -149,11 +148,8 @@ def _base(base, path: Path):
         p = p if p.is_absolute() else path.parent / p
         if not p.is_file():
             raise FlumeInputError(f"{path}: base", base, f"a scenario file (looked for {p})")
-        text = p.read_text()
-        try:
-            return tomllib.loads(text), p.parent, p, text
-        except tomllib.TOMLDecodeError as exc:
-            raise ReadError(f"{p}: not a TOML file ({exc})") from None
+        _, text, doc = read_toml(p, f"{path}: base")
+        return doc, p.parent, p, text
     if isinstance(base, dict):
         return base, path.parent, None, ""
     raise FlumeInputError(f"{path}: base", base,
