@@ -38,7 +38,8 @@ from pathlib import Path
 
 from .constants import MAX_SPHERES_PER_CLUMP
 from .errors import (FlumeError, FlumeInputError, Interrupted, ReadError, RunsFailed,
-                     SolverFailed, SolverNotFound, check_int, check_nonempty, check_writable)
+                     SolverFailed, SolverNotFound, check_int, check_name, check_nonempty,
+                     check_writable)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -235,11 +236,21 @@ def _campaign_from_runs(a, model) -> int:
                               f"a model without contact changes ({model.label()} changes "
                               f"{', '.join(model.contact)}: its runs differ; run the campaign)")
     path = Path(a.from_runs)
-    if not path.exists():
+    if not path.is_file():
         raise ReadError(f"{path}: no runs.csv")
     from .runstore import inspect_run
 
-    dirs = pd.read_csv(path)["run_dir"].tolist()
+    try:
+        table = pd.read_csv(path, encoding="utf-8")
+    except pd.errors.EmptyDataError:
+        raise ReadError(f"{path}: empty (a campaign's runs.csv has a row per run)") from None
+    except (UnicodeDecodeError, pd.errors.ParserError) as exc:
+        raise ReadError(f"{path}: not a CSV table ({str(exc).splitlines()[0]})") from None
+    if "run_dir" not in table.columns or table.empty:
+        raise ReadError(f"{path}: not a campaign's runs.csv (a column run_dir and a row per "
+                        f"run; found {', '.join(map(str, table.columns)) or 'no columns'}, "
+                        f"{len(table)} rows)")
+    dirs = table["run_dir"].astype(str).tolist()
     broken = [(d, problem) for d in dirs if (problem := inspect_run(Path(d))[0]) is not None]
     if broken:
         raise ReadError(f"{len(broken)} runs of {path} are missing, unfinished or damaged, e.g. "
@@ -679,6 +690,8 @@ def cmd_adopt(a) -> int:
                               f"an estimate in its plausible range [{p.lo:g}, {p.hi:g}] "
                               f"({p.basis}); outside it the fit absorbs another error "
                               "(--allow-implausible adopts it anyway)")
+    if a.name is not None:           # the name becomes inputs/models/NAME.toml
+        check_name("--name", a.name)
     name = a.name or next_model_name()
     version = a.version if a.version is not None else _version_of(name)
     out = Path(a.out) if a.out else MODEL_DIR / f"{name}.toml"
@@ -874,7 +887,7 @@ def _check_args(a) -> None:
     for name, kind in getattr(a, "outputs", {}).items():
         value = getattr(a, name, None)
         if value is not None:
-            check_writable(f"--{name}", value, kind)
+            check_writable(name if name in _POSITIONAL else f"--{name}", value, kind)
 
 
 class _StderrHandler(logging.Handler):

@@ -16,9 +16,11 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .constants import MAX_FORCE_RATE_HZ, MAX_RUN_S
 from .contact import SURFACES, ContactModel
 from .paths import data_path
-from .errors import FlumeInputError, ReadError, check_choice, check_positive, check_range
+from .errors import (FlumeInputError, ReadError, check_choice, check_name, check_positive,
+                     check_range)
 
 MODEL_DIR = data_path("models")
 WALL_CAPACITY_PA = 345e3          # the paper's wall pads
@@ -41,12 +43,34 @@ class PadSettings:
     base_capacity_pa: float = BASE_CAPACITY_PA
 
     def __post_init__(self):
+        # the widest any run allows (RunControl: force series to 1 MHz, runs to 60 s);
+        # check_run narrows them to one run's
         check_choice("frame", self.frame, ("integrate", "scan"))
-        check_positive("rate_hz", self.rate_hz, "Hz")
-        check_positive("window_s", self.window_s, "s")
+        check_range("rate_hz", self.rate_hz, 0.0, MAX_FORCE_RATE_HZ, lo_open=True, unit="Hz")
+        check_range("window_s", self.window_s, 0.0, MAX_RUN_S, lo_open=True, unit="s")
         check_range("response_time_s", self.response_time_s, 0.0, 10.0, unit="s")
         check_positive("wall_capacity_pa", self.wall_capacity_pa, "Pa")
         check_positive("base_capacity_pa", self.base_capacity_pa, "Pa")
+
+    def check_run(self, control) -> None:
+        """FlumeInputError unless these pads can read a run of ``control`` (a RunControl):
+        a frame integrates at least one bin of the force series and less than the run (a
+        longer window averages the impact with the silence after it: 100 s read 0.6 N for
+        the lab's 244 N), and there is at least one frame in the run and at most one a
+        force bin (a faster rate resolves nothing more and its frames fill memory: 1e9 Hz
+        asked for 9.7 GiB).  The criticism's grids read PadModels, not these, so their
+        searched ranges (1-2000 Hz, 1 ms-2 s) are not narrowed here."""
+        bin_s, run_s = 1.0 / control.force_rate_hz, control.max_time_s
+        if self.frame == "integrate" and not bin_s <= self.window_s <= run_s:
+            raise FlumeInputError("window_s", self.window_s,
+                                  f"a number in [{bin_s:g}, {run_s:g}] s: at least one bin of "
+                                  f"the force series (1/force_rate_hz) and shorter than the run "
+                                  f"(max_time_s)")
+        if not 1.0 / run_s <= self.rate_hz <= control.force_rate_hz:
+            raise FlumeInputError("rate_hz", self.rate_hz,
+                                  f"a number in [{1.0 / run_s:g}, {control.force_rate_hz:g}] Hz: "
+                                  "at least one frame in the run (1/max_time_s) and at most one "
+                                  "a force-series bin (force_rate_hz)")
 
     def sensor(self, location: str):
         """The TactileSensor of the wall pad (``wall``) or of a landing pad (``base``)."""
@@ -91,7 +115,13 @@ def load_model(name_or_path: str | Path | None = "baseline") -> FlumeModel:
     if name_or_path in (None, "baseline"):
         return FlumeModel()
     path = Path(name_or_path)
-    if not path.suffix:
+    if not path.suffix:              # a name, not a file: it may not leave inputs/models
+        known = ", ".join(["baseline"] + sorted(p.stem for p in MODEL_DIR.glob("*.toml")))
+        try:
+            check_name("model", str(name_or_path))
+        except FlumeInputError:
+            raise FlumeInputError("model", str(name_or_path),
+                                  f"one of {known}, or a .toml file") from None
         path = MODEL_DIR / f"{name_or_path}.toml"
     if not path.exists():
         known = ", ".join(["baseline"] + sorted(p.stem for p in MODEL_DIR.glob("*.toml")))

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 from .calfile import require
 from . import calibrated as _calibrated
 from .calibrated import SHAPES, calibrated_contact, read_calibrated
-from .constants import MAX_SPHERES_PER_CLUMP
+from .constants import MAX_FORCE_RATE_HZ, MAX_RUN_S, MAX_SPHERES_PER_CLUMP
 from .contact import ContactModel
 from .errors import check_choice, check_int, check_positive, check_range, FlumeInputError
 from .geometry import Flume
@@ -51,23 +51,49 @@ class RunControl:
         check_range("settle_time_s", self.settle_time_s, 0.0, 10.0, lo_open=True, unit="s")
         check_positive("settle_tau_s", self.settle_tau_s, "s")
         check_range("check_interval_s", self.check_interval_s, 0.0, 60.0, lo_open=True, unit="s")
-        check_range("max_time_s", self.max_time_s, 0.0, 60.0, lo_open=True, unit="s")
+        check_range("max_time_s", self.max_time_s, 0.0, MAX_RUN_S, lo_open=True, unit="s")
         if self.max_time_s < self.check_interval_s:
             # a run shorter than one rest check ends before anything is checked: the limit
             # is named as the value the user set, not as the interval they never touched
             raise FlumeInputError("max_time_s", self.max_time_s,
-                                  f"a number in [{self.check_interval_s:g}, 60] s (at least one "
+                                  f"a number in [{self.check_interval_s:g}, {MAX_RUN_S:g}] s (at least one "
                                   f"rest check: check_interval_s = {self.check_interval_s:g} s)")
         check_range("min_time_s", self.min_time_s, 0.0, self.max_time_s, unit="s")
         check_positive("quench_time_s", self.quench_time_s, "s")
         check_positive("rest_speed_m_s", self.rest_speed_m_s, "m/s")
-        check_range("force_rate_hz", self.force_rate_hz, 10000.0, 1e6, unit="Hz")
+        check_range("force_rate_hz", self.force_rate_hz, 10000.0, MAX_FORCE_RATE_HZ, unit="Hz")
         for name in ("contacts_fast_hz", "contacts_slow_hz", "body_rate_hz", "particle_rate_hz",
                      "thermo_rate_hz", "timeout_s"):
             check_positive(name, getattr(self, name))
         if self.contacts_slow_hz > self.contacts_fast_hz:
             raise FlumeInputError("contacts_slow_hz", self.contacts_slow_hz,
                                   f"<= contacts_fast_hz ({self.contacts_fast_hz})")
+
+
+# The densest a cluster can be placed in the release box: LIGGGHTS' insert/pack puts the
+# stones in one at a time at random positions where they overlap nothing (random sequential
+# addition), which jams at a solid fraction of 0.383 for equal spheres (Torquato, Uche &
+# Stillinger 2006, Phys. Rev. E 74:061308; clumps, checked by their bounding spheres, and
+# wide gradations jam no denser in practice).  A box holding less than solid / 0.383 cannot
+# take the cluster: LIGGGHTS would fail after the run started (issue 29: 8 kg in 5 x 5 cm).
+INSERTION_PACKING_FRACTION = 0.383
+
+
+def check_release_box(flume: Flume, cluster, n_stones: int | None = None) -> None:
+    """FlumeInputError naming the box's length if the cluster cannot be inserted in it."""
+    spec = cluster_spec(cluster)
+    share = 1.0 if n_stones is None else n_stones / spec.n_stones
+    solid = spec.mass_kg / spec.density_kg_m3 * share
+    box = flume.box_length_m * flume.box_height_m * flume.width_m
+    need = solid / INSERTION_PACKING_FRACTION
+    if box < need:
+        raise FlumeInputError(
+            "box_length_m", flume.box_length_m,
+            f"a release box that holds the cluster: {spec.mass_kg * share:.3g} kg of stones "
+            f"({solid:.3g} m^3 solid) need at least {need:.3g} m^3 at the insertion's densest "
+            f"packing ({INSERTION_PACKING_FRACTION}, random sequential addition); this box is "
+            f"{flume.box_length_m:g} x {flume.box_height_m:g} x {flume.width_m:g} m = "
+            f"{box:.3g} m^3 (make it longer or higher)")
 
 
 def _integer(name: str, value, lo: int, hi: int) -> int:
@@ -114,6 +140,7 @@ class Scenario:
             _integer("n_stones", self.n_stones, 1, cluster_spec(self.cluster).n_stones)
         if not isinstance(self.flume, Flume):
             raise FlumeInputError("flume", type(self.flume).__name__, "a geometry.Flume")
+        check_release_box(self.flume, self.cluster, self.n_stones)
 
     @property
     def contact_model(self) -> ContactModel:

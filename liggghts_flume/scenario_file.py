@@ -161,6 +161,7 @@ def scenario_from_dict(doc: dict, *, where: str = "<scenario>", base_dir: Path |
     ctl = {k: _number_like(v, RunControl, k) for k, v in doc.get("control", {}).items()}
     scen_kw["control"] = _build(RunControl, ctl, where, {k: ("control", k) for k in ctl})
     names = {"seed": ("cluster", "seed"), "n_stones": ("cluster", "reduced_to"),
+             "box_length_m": ("release", "box_length_m"),
              "shape": ("stones", "shape"), "spheres_per_clump": ("stones", "spheres_per_clump")}
     scenario = _build(Scenario, scen_kw, where, names)
 
@@ -173,6 +174,10 @@ def scenario_from_dict(doc: dict, *, where: str = "<scenario>", base_dir: Path |
     for k, v in doc.get("sensor", {}).items():
         pad_kw[k] = v if isinstance(v, str) else _number_like(v, PadSettings, k)
     pad = _build(PadSettings, pad_kw, where, {k: ("sensor", k) for k in pad_kw})
+    try:                         # the pads against this run: its length and force series
+        pad.check_run(scenario.control)
+    except FlumeInputError as e:
+        raise FlumeInputError(f"{where}: [sensor] {e.parameter}", e.value, e.allowed) from None
     return ScenarioFile(scenario, pad, model, path, text)
 
 

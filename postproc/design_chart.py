@@ -154,6 +154,7 @@ def design_chart(sweep_dir: Path | str, out: Path | str | None = None, *, force:
     runs, sweep = read_sweep_dir(sweep_dir)
     if runs.empty:
         raise ReadError(f"{sweep_dir}: runs.csv has no finished runs")
+    check_against_runs(runs, sweep, Path(sweep_dir) / "runs.csv")
     out = Path(out) if out else Path(sweep_dir)
     out.mkdir(parents=True, exist_ok=True)
     bands = {sh: validation_band(sweep["pad"], sh, report_path)
@@ -203,6 +204,54 @@ def design_chart(sweep_dir: Path | str, out: Path | str | None = None, *, force:
     md = out / f"design_chart_{force}.md"
     md.write_text(f"![design chart]({png.name})\n\n{cap}\n")
     return {"png": png, "csv": csv, "caption": md, "bands": bands, "table": table}
+
+
+def _run_dir_of(row_dir: str, sweep: dict) -> Path | None:
+    """The run directory a row names: in the sweep's store (sweep.json), else as written."""
+    name = Path(str(row_dir)).name
+    for p in ([Path(sweep["store"]) / name] if sweep.get("store") else []) + [Path(str(row_dir))]:
+        if p.is_dir():
+            return p
+    return None
+
+
+def check_against_runs(runs: pd.DataFrame, sweep: dict, table: Path) -> int:
+    """Each row's forces against the run it names, where that run is here: an unfinished or
+    damaged run, or a sensed or raw peak the run does not give, is a ReadError (the chart
+    never draws a table its runs contradict).  Rows whose run is not here (a committed
+    table, a store elsewhere) are counted in one warning.  Returns the rows checked."""
+    import logging
+
+    from liggghts_flume.runstore import inspect_run
+
+    from .run import FlumeRunResult
+
+    pad = PadSettings(**sweep["pad"])
+    checked, absent = 0, 0
+    for i, row in runs.iterrows():
+        d = _run_dir_of(row["run_dir"], sweep)
+        if d is None:
+            absent += 1
+            continue
+        problem, _ = inspect_run(d)
+        if problem is not None:
+            raise ReadError(f"{table}: row {i + 1} names {d}, which is {problem}")
+        res = FlumeRunResult(d)
+        got = {"raw_peak_N": float(res.normal_force("wall_pad").max()),
+               "sensed_peak_N": res.expected_peak("wall_pad", pad.sensor("wall"))}
+        for col, v in got.items():
+            # runs.csv keeps 6 significant digits
+            if not math.isclose(float(row[col]), v, rel_tol=1e-5, abs_tol=1e-6):
+                raise ReadError(f"{table}: row {i + 1} has {col}={row[col]!r} but its run "
+                                f"{d} gives {v:.6g} N: the table does not match its runs "
+                                "(re-make it with flume sweep)")
+        checked += 1
+    if absent:
+        logging.getLogger("liggghts_flume").warning(
+            "%s: %d of %d rows name runs that are not here (store %s): their forces are "
+            "charted as the table gives them, unchecked", table, absent, len(runs),
+            sweep.get("store", "?"))
+    return checked
 
 
 def _wrap(text: str, width: int) -> str:

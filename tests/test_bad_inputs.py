@@ -83,6 +83,7 @@ def _files(root: Path) -> dict[str, Path]:
 def _files_29(root: Path, put, f) -> None:
     """Issue 29's files: the faults a hostile trial found."""
     put("window_100.toml", "[sensor]\nwindow_s = 100.0\n")
+    put("window_10.toml", "[sensor]\nwindow_s = 10.0\n")
     put("window_1e-9.toml", "[sensor]\nwindow_s = 1e-9\n")
     put("rate_1e9.toml", "[sensor]\nrate_hz = 1e9\n")
     put("small_box.toml", "[release]\nbox_length_m = 0.05\nbox_height_m = 0.05\n")
@@ -269,7 +270,9 @@ CLI = [
     ("store-missing", ["store", "check", "--store", "{tmp}/nosuch"], 2, E + r"--store=.*nosuch.*not allowed"),
     # issue 29: the faults a hostile trial found
     ("run-file-window-100", ["run", "{window_100.toml}", "--store", "{tmp}/s"], 2,
-     E + r".*window_100.toml: \[sensor\] window_s=100.0 is not allowed: .*shorter than the run"),
+     E + r".*window_100.toml: \[sensor\] window_s=100.0 is not allowed: a number in \(0, 60\] s"),
+    ("run-file-window-10", ["run", "{window_10.toml}", "--store", "{tmp}/s"], 2,
+     E + r".*window_10.toml: \[sensor\] window_s=10.0 is not allowed: .*shorter than the run"),
     ("run-file-window-1e-9", ["run", "{window_1e-9.toml}", "--store", "{tmp}/s"], 2,
      E + r".*window_1e-9.toml: \[sensor\] window_s=1e-09 is not allowed: .*force series"),
     ("run-file-rate-1e9", ["run", "{rate_1e9.toml}", "--store", "{tmp}/s"], 2,

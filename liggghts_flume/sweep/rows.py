@@ -33,6 +33,38 @@ ROW_COLUMNS = [
     "sensor", "wallclock_s", "created_utc", "run_dir"]
 
 
+# forces a row must hold as finite, non-negative numbers: what the chart draws
+FORCE_COLUMNS = ("sensed_peak_N", "raw_peak_N", "wall_force_50ms_peak_N")
+
+
+def check_rows(runs, path, key_columns=()) -> None:
+    """A runs.csv as a sweep writes it, or a ReadError naming the file, the column and the
+    first bad row: every column present, every force finite and >= 0 (a pad reads no
+    negative force, and a NaN row would drop out of a mean silently)."""
+    from ..errors import ReadError
+
+    missing = [c for c in (*key_columns, *ROW_COLUMNS) if c not in runs.columns]
+    if missing:
+        raise ReadError(f"{path}: not a sweep's runs.csv (no column {', '.join(missing[:3])}"
+                        + (" ..." if len(missing) > 3 else "") + ")")
+    for col in FORCE_COLUMNS:
+        v = np.asarray(runs[col].to_numpy(), dtype=float) if runs[col].dtype != object else \
+            np.array([_to_float(x) for x in runs[col]])
+        bad = np.flatnonzero(~(np.isfinite(v) & (v >= 0)))
+        if bad.size:
+            i = int(bad[0])
+            raise ReadError(f"{path}: row {i + 1} (run {runs['run_dir'].iloc[i]}) has "
+                            f"{col}={runs[col].iloc[i]!r}: a force is a finite number >= 0 N "
+                            f"({bad.size} such row(s); re-make the table with flume sweep)")
+
+
+def _to_float(x) -> float:
+    try:
+        return float(x)
+    except (TypeError, ValueError):
+        return float("nan")
+
+
 def moving_average_peak(t_s: np.ndarray, force_N: np.ndarray, window_s: float) -> float:
     """Largest mean of the box-car series over any ``window_s`` (N)."""
     if force_N.size == 0:

@@ -17,7 +17,7 @@ def add_parsers(sub) -> None:
     p = sub.add_parser("init", help="write a commented scenario file of the paper's default case")
     p.add_argument("file", help="the scenario file to write (.toml)")
     p.add_argument("--force", action="store_true", help="overwrite an existing file")
-    p.set_defaults(func=cmd_init)
+    p.set_defaults(func=cmd_init, outputs={"file": "file"})
 
     p = sub.add_parser("sweep", help="run a sweep file: a base scenario, values to vary, "
                        "seeds (resumable) -> OUT/runs.csv")
@@ -28,24 +28,26 @@ def add_parsers(sub) -> None:
                    "file's, else one per core)")
     p.add_argument("--scheduler", default=None, help="a Dask scheduler address instead")
     p.add_argument("--check", action="store_true", help="validate every case, run nothing")
-    p.set_defaults(func=cmd_sweep)
+    p.set_defaults(func=cmd_sweep, outputs={"out": "dir", "store": "dir"}, counts=("workers",))
 
     p = sub.add_parser("chart", help="the design chart of a sweep directory (PNG, CSV, caption)")
     p.add_argument("sweep_dir")
     p.add_argument("--force", default="sensed", choices=("sensed", "raw"),
                    help="sensed (the pad model's reading, what was validated) or raw peaks")
     p.add_argument("--out", default=None, help="directory (default SWEEP_DIR)")
-    p.set_defaults(func=cmd_chart)
+    p.set_defaults(func=cmd_chart, outputs={"out": "dir"})
 
 
 def cmd_init(a) -> int:
+    from ..atomic import write_text
     from ..scenario_file import default_file_text, load_scenario_file
 
     path = Path(a.file)
     if path.exists() and not a.force:
         raise FlumeInputError("file", str(path), "a path that does not exist yet (or --force)")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(default_file_text())
+    # atomic: a full disk leaves no 0-byte file (an empty scenario file is the default case,
+    # so half a file would read back as a valid, different scenario)
+    write_text(path, default_file_text())
     sf = load_scenario_file(path)            # what was written reads back valid
     print(f"scenario file {path}: {sf.scenario.label}; edit it, then: flume run {path}")
     return 0
