@@ -168,10 +168,13 @@ def cmd_run(a) -> int:
             from .sweep.run_file import run_scenario
 
             sf = load_scenario_file(a.file)
-            _export(read_record(run_scenario(sf, a.store)).path, None, 1, sf.model)
+            store = RunStore(a.store, verify=a.verify)
+            _export(read_record(run_scenario(sf, store), verify=a.verify).path, None, 1,
+                    sf.model)
         return rc
     model = load_model(a.model)
     scenario = model.apply(_scenario(a))
+    model.pad.check_run(scenario.control)      # the model's pads can read this run
     record = run_flume(scenario, store=RunStore(a.store, verify=getattr(a, "verify", False)))
     print(f"run directory: {record.path} (model: {model.label()})")
     rc = _report(record.path, Path(a.out) if a.out else record.path / "report", model)

@@ -16,7 +16,9 @@ entries and stale ``.tmp-*`` directories (``flume store check|clean``).
 
 from __future__ import annotations
 
+import contextlib
 import errno
+import fcntl
 import hashlib
 import json
 import logging
@@ -35,6 +37,8 @@ from .errors import DamagedRun
 
 MANIFEST = "manifest.json"
 VERIFIED = ".verified.json"   # sizes and mtimes whose hashes were re-checked (a cache)
+CONTENT_SHA256 = "manifest_sha256"   # the manifest's own content hash, in the manifest
+LOCK = ".lock-"               # + the run's key: held (flock) while the run is being made
 STALE_AFTER_S = 86400.0       # a .tmp-* directory older than this is stale whatever its owner
 _FINAL = re.compile(r"^[a-z][a-z0-9_]*-[0-9a-f]{16}$")
 _TMP = re.compile(r"^\.tmp-(?P<key>.+?-[0-9a-f]{16})-(?P<pid>\d+)-(?P<ms>\d+)(?:-(?P<host>.+))?$")
@@ -95,6 +99,9 @@ def inspect_run(path: Path, verify: bool = False) -> tuple[str | None, dict | No
         return f"unfinished: no {MANIFEST}", None
     except (OSError, UnicodeDecodeError, json.JSONDecodeError):
         return f"damaged: {MANIFEST} is not readable JSON", None
+    problem = manifest_problem(path, manifest)
+    if problem is not None:
+        return problem, None
     files = manifest.get("files") if isinstance(manifest, dict) else None
     if not isinstance(files, dict) or not files:
         return f"damaged: {MANIFEST} lists no files", None
@@ -127,6 +134,35 @@ def inspect_run(path: Path, verify: bool = False) -> tuple[str | None, dict | No
         except OSError:
             pass
     return None, manifest
+
+
+def manifest_digest(manifest: dict) -> str:
+    """SHA-256 of a manifest's content without its own digest (as JSON reads it back)."""
+    body = {k: v for k, v in manifest.items() if k != CONTENT_SHA256}
+    return hashlib.sha256(canonical_json(json.loads(json.dumps(body, default=_jsonable)))
+                          .encode()).hexdigest()
+
+
+def manifest_problem(path: Path, manifest) -> str | None:
+    """What is wrong with a manifest's own content, or None.  The run's key is the hash of
+    its parameters, so parameters that do not hash to the key were edited (issue 29: the
+    slope 45 -> 30 deg in valid JSON read the 45 deg run as a 30 deg one); the rest of the
+    manifest is covered by its own SHA-256 where the run recorded one (runs made before
+    issue 29 did not: for those the key check is all).  Keys are computed as they always
+    were: nothing here changes a run's name."""
+    if not isinstance(manifest, dict):
+        return f"damaged: {MANIFEST} is not a JSON object"
+    key = path.name if _FINAL.match(path.name) else manifest.get("key")
+    if isinstance(key, str) and _FINAL.match(key):
+        params = manifest.get("parameters")
+        if (manifest.get("key") != key or not isinstance(params, dict)
+                or f"{manifest.get('kind')}-{params_hash(params)}" != key):
+            return (f"damaged: {MANIFEST}'s kind and parameters do not hash to the run's key "
+                    f"{key} (edited after the run finished)")
+    digest = manifest.get(CONTENT_SHA256)
+    if digest is not None and digest != manifest_digest(manifest):
+        return f"damaged: {MANIFEST} differs from its own {CONTENT_SHA256} (edited after the run)"
+    return None
 
 
 def read_record(path: Path, verify: bool = False) -> RunRecord:
@@ -171,12 +207,56 @@ class RunStore:
         manifest's extra fields; any exception leaves the final name untouched.
         """
         final = self.path_for(kind, params)
-        if final.exists():
+        if final.exists():                  # finished: no lock needed (a read-only store)
             problem, manifest = inspect_run(final, self.verify)
             if problem is None:
                 return RunRecord(final, manifest)
-            self._set_aside(final, problem)
         self.root.mkdir(parents=True, exist_ok=True)
+        with self._lock(final.name):
+            # another process may have finished it while this one waited for the lock
+            if final.exists():
+                problem, manifest = inspect_run(final, self.verify)
+                if problem is None:
+                    return RunRecord(final, manifest)
+                self._set_aside(final, problem)
+            return self._make(kind, params, final, produce)
+
+    @contextlib.contextmanager
+    def _lock(self, name: str):
+        """An exclusive flock on ``<root>/.lock-<key>`` while the run is made: a second
+        process asking for the same run waits, then finds it finished.  The kernel drops the
+        lock when its holder dies (even SIGKILL), so a dead holder never blocks.  The holder
+        removes the file before it lets go; a waiter that then holds a removed file's lock
+        opens the path again (so two processes never both hold the key)."""
+        path = self.root / f"{LOCK}{name}"
+        waited = False
+        while True:
+            fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                if not waited:
+                    log.warning("run %s is being made by another process: waiting for it, "
+                                "then reusing it", name)
+                    waited = True
+                fcntl.flock(fd, fcntl.LOCK_EX)
+            try:
+                same = os.path.samestat(os.fstat(fd), os.stat(path))
+            except FileNotFoundError:
+                same = False
+            if same:
+                break
+            os.close(fd)
+        try:
+            yield
+        finally:
+            try:
+                os.unlink(path)
+            except FileNotFoundError:
+                pass
+            os.close(fd)                    # releases the lock
+
+    def _make(self, kind: str, params: dict, final: Path, produce) -> RunRecord:
         tmp = self.root / (f".tmp-{final.name}-{os.getpid()}-{int(time.time() * 1000)}-"
                            f"{platform.node() or 'host'}")
         tmp.mkdir()
@@ -186,6 +266,18 @@ class RunStore:
         except KeyboardInterrupt:
             shutil.rmtree(tmp, ignore_errors=True)   # an interrupted run is of no use
             raise
+        except OSError as err:
+            if err.errno in (errno.ENOSPC, errno.EDQUOT):
+                # a full disk: the half-written inputs are of no use and hold the space
+                shutil.rmtree(tmp, ignore_errors=True)
+            raise
+        try:
+            return self._finish(kind, params, final, tmp, extra, start)
+        except OSError:
+            shutil.rmtree(tmp, ignore_errors=True)   # the manifest could not be written
+            raise
+
+    def _finish(self, kind, params, final, tmp, extra, start) -> RunRecord:
         paths = [p for p in sorted(tmp.rglob("*")) if p.is_file()]
         manifest = {
             "kind": kind,
@@ -199,6 +291,7 @@ class RunStore:
             "files": {p.relative_to(tmp).as_posix(): file_sha256(p) for p in paths},
             "file_stats": {p.relative_to(tmp).as_posix(): _stat(p) for p in paths},
         }
+        manifest[CONTENT_SHA256] = manifest_digest(manifest)
         (tmp / MANIFEST).write_text(json.dumps(manifest, indent=2, default=_jsonable))
         self._publish(tmp, final)
         return read_record(final)

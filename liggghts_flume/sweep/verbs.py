@@ -64,8 +64,11 @@ def run_file(a, report) -> int:
     if changed:
         raise FlumeInputError("run FILE", ", ".join(changed),
                               "no scenario flags with a file (put them in the file)")
+    from ..runstore import RunStore
+
     sf = load_scenario_file(a.file)
-    run_dir = run_scenario(sf, a.store)
+    # --verify re-hashes every file of a run that is reused (issue 29: it was dropped here)
+    run_dir = run_scenario(sf, RunStore(a.store, verify=a.verify))
     rec = read_record(run_dir)
     print(f"run directory: {run_dir} (from {a.file}; model {sf.model.label()}; pads: "
           f"{sf.pad.describe()}); repeat with: flume run {run_dir / 'scenario.toml'}")
