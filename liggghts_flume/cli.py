@@ -434,7 +434,7 @@ def _report(run_dir: Path, out: Path, model=None) -> int:
         meas = (f"   measured {summary['measured_mean_N']:.1f} ± {summary['measured_sd_N']:.1f} N "
                 f"(Table 2, 3 tests)")
     print(f"impact force on the wall (sensed): {summary['impact_force_N']:.1f} N{meas}")
-    print(f"raw peak force: {summary['raw_peak_force_N']:.1f} N; stones inserted "
+    print(f"raw peak force: {summary['raw_peak_force_N'] + 0.0:.1f} N; stones inserted "
           f"{summary['n_stones_inserted']}, lost {summary['n_stones_lost']}; "
           f"LIGGGHTS wall-clock {summary['wallclock_s']:.0f} s")
     print(f"summary and figures: {out}")

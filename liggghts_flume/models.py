@@ -25,6 +25,7 @@ from .errors import (FlumeInputError, ReadError, check_choice, check_name, check
 MODEL_DIR = data_path("models")
 WALL_CAPACITY_PA = 345e3          # the paper's wall pads
 BASE_CAPACITY_PA = 138e3          # the paper's landing pads
+MIN_RATE_HZ = 1.0 / MAX_RUN_S     # at least one frame in the longest run allowed
 # the contact fields a model file may set: the flume surface's and each surface's own
 CONTACT_KEYS = ("wall_friction", "wall_restitution", "rolling_friction",
                 *(f"{srf}_{p}" for srf in SURFACES
@@ -46,7 +47,7 @@ class PadSettings:
         # the widest any run allows (RunControl: force series to 1 MHz, runs to 60 s);
         # check_run narrows them to one run's
         check_choice("frame", self.frame, ("integrate", "scan"))
-        check_range("rate_hz", self.rate_hz, 0.0, MAX_FORCE_RATE_HZ, lo_open=True, unit="Hz")
+        check_range("rate_hz", self.rate_hz, MIN_RATE_HZ, MAX_FORCE_RATE_HZ, unit="Hz")
         check_range("window_s", self.window_s, 0.0, MAX_RUN_S, lo_open=True, unit="s")
         check_range("response_time_s", self.response_time_s, 0.0, 10.0, unit="s")
         check_positive("wall_capacity_pa", self.wall_capacity_pa, "Pa")
@@ -56,21 +57,22 @@ class PadSettings:
         """FlumeInputError unless these pads can read a run of ``control`` (a RunControl):
         a frame integrates at least one bin of the force series and less than the run (a
         longer window averages the impact with the silence after it: 100 s read 0.6 N for
-        the lab's 244 N), and there is at least one frame in the run and at most one a
-        force bin (a faster rate resolves nothing more and its frames fill memory: 1e9 Hz
-        asked for 9.7 GiB).  The criticism's grids read PadModels, not these, so their
-        searched ranges (1-2000 Hz, 1 ms-2 s) are not narrowed here."""
+        the lab's 244 N), and there is at most one frame a force bin (a faster rate resolves nothing more and its frames fill memory: 1e9 Hz
+        asked for 9.7 GiB).  A frame period may exceed a short run (the adopted extended-v2
+        scans at 1.438 Hz, the criticism searches 1-3 Hz): the expected peak over the frame
+        phase then counts the phases whose frame misses the run, as the lab's pad would; the
+        floor is one frame in the longest run (MIN_RATE_HZ).  The criticism's grids read
+        PadModels, not these, so their searched ranges (1-2000 Hz, 1 ms-2 s) stay valid."""
         bin_s, run_s = 1.0 / control.force_rate_hz, control.max_time_s
         if self.frame == "integrate" and not bin_s <= self.window_s <= run_s:
             raise FlumeInputError("window_s", self.window_s,
                                   f"a number in [{bin_s:g}, {run_s:g}] s: at least one bin of "
                                   f"the force series (1/force_rate_hz) and shorter than the run "
                                   f"(max_time_s)")
-        if not 1.0 / run_s <= self.rate_hz <= control.force_rate_hz:
+        if not self.rate_hz <= control.force_rate_hz:
             raise FlumeInputError("rate_hz", self.rate_hz,
-                                  f"a number in [{1.0 / run_s:g}, {control.force_rate_hz:g}] Hz: "
-                                  "at least one frame in the run (1/max_time_s) and at most one "
-                                  "a force-series bin (force_rate_hz)")
+                                  f"a number in [{MIN_RATE_HZ:g}, {control.force_rate_hz:g}] Hz: "
+                                  "at most one frame a force-series bin (force_rate_hz)")
 
     def sensor(self, location: str):
         """The TactileSensor of the wall pad (``wall``) or of a landing pad (``base``)."""

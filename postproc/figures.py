@@ -22,6 +22,11 @@ def plot_force_history(t_s: np.ndarray, raw_N: np.ndarray, sensed: SensedForce, 
     sensed_label = (f"sensed ({sensed.sensor.sampling_rate_hz:g} Hz frames, "
                     f"{sensed.sensor.window * 1000:g} ms window)")
     t_peak = sensed.peak_time_s
+    # a pad slower than the run (extended-v2 scans at 1.438 Hz, a 0.5 s run) has no frame in
+    # it: the zoom is then around the raw peak, and the figure says there was no frame
+    framed = bool(np.isfinite(t_peak))
+    if not framed:
+        t_peak = float(t_s[int(np.argmax(raw_N))]) if raw_N.size else 0.0
     for a in (ax, zoom):
         a.plot(t_s, raw_N, lw=0.6, color="0.55", label=raw_label)
         a.step(sensed.t_s, sensed.sensed_N, where="post", lw=1.6, color="C0", label=sensed_label)
@@ -32,9 +37,14 @@ def plot_force_history(t_s: np.ndarray, raw_N: np.ndarray, sensed: SensedForce, 
         a.set_ylabel("normal force on the wall pad (N)")
         a.grid(alpha=0.3)
     ax.set_title(title)
-    ax.annotate(f"impact force (sensed peak) {sensed.peak_N:.1f} N\nraw peak {raw_N.max():.0f} N",
-                xy=(t_peak, sensed.peak_N), xytext=(0.55, 0.75), textcoords="axes fraction",
-                arrowprops=dict(arrowstyle="->", color="C0"), fontsize=9)
+    if framed:
+        ax.annotate(f"impact force (sensed peak) {sensed.peak_N:.1f} N\nraw peak "
+                    f"{raw_N.max():.0f} N", xy=(t_peak, sensed.peak_N), xytext=(0.55, 0.75),
+                    textcoords="axes fraction", arrowprops=dict(arrowstyle="->", color="C0"),
+                    fontsize=9)
+    else:
+        ax.text(0.55, 0.75, f"no pad frame in the run ({sensed.sensor.sampling_rate_hz:g} Hz)"
+                f"\nraw peak {raw_N.max():.0f} N", transform=ax.transAxes, fontsize=9)
     ax.legend(loc="upper left", fontsize=8)
     lo, hi = t_peak - 0.1, t_peak + 0.1
     zoom.set_xlim(lo, hi)
@@ -42,7 +52,7 @@ def plot_force_history(t_s: np.ndarray, raw_N: np.ndarray, sensed: SensedForce, 
     if inside.any():
         zoom.set_ylim(0, 1.05 * max(raw_N[inside].max(), sensed.peak_N, 1.0))
     zoom.set_xlabel("time after the door starts to open (s)")
-    zoom.set_title("±0.1 s around the sensed peak", fontsize=9)
+    zoom.set_title(f"±0.1 s around the {'sensed' if framed else 'raw'} peak", fontsize=9)
     fig.savefig(out, dpi=130)
     plt.close(fig)
     return Path(out)

@@ -36,8 +36,14 @@ def flume_report(run_dir: Path | str, out: Path | str, *, render: bool = True,
     info = result.pads["wall_pad"]
     snap_t, snap = result.cell_snapshots("wall_pad")
     t_peak, w = sensed.peak_time_s, sensed.sensor.window
+    framed = bool(np.isfinite(t_peak))
+    if not framed:             # no pad frame in the run (a pad slower than it): the raw peak
+        raw = result.normal_force("wall_pad")
+        t_peak = float(t[int(np.argmax(raw))]) if raw.size else 0.0
+    at = (f"the sensed peak, t = {t_peak:.3f} s ({sensed.peak_N:.0f} N)" if framed else
+          f"the raw peak, t = {t_peak:.3f} s (no pad frame in the run)")
     inside = (snap_t > t_peak - w) & (snap_t <= t_peak)
-    if inside.any():
+    if inside.any() and framed:
         cells = np.clip(snap[inside], 0, None).mean(axis=0)
         if cells.sum() > 0:
             cells *= sensed.unsaturated_N[np.argmax(sensed.sensed_N)] / cells.sum()
@@ -45,7 +51,7 @@ def flume_report(run_dir: Path | str, out: Path | str, *, render: bool = True,
         cells = np.zeros(info.n * info.n)
     figures["wall_pad_map"] = plot_pad_map(
         cells, info.cell_area_m2, info.n, info.size_u_m, info.size_v_m, out / "wall_pad_map.png",
-        title=f"wall pad at the sensed peak, t = {t_peak:.3f} s ({sensed.peak_N:.0f} N)",
+        title=f"wall pad at {at}",
         capacity_pa=info.capacity_pa).name
 
     if render:
@@ -55,7 +61,8 @@ def flume_report(run_dir: Path | str, out: Path | str, *, render: bool = True,
         t_frame = float(frame["t_s"].iloc[0])
         figures["render"] = render_frame(
             result.path, frame, out / "render_peak.png",
-            title=f"{title}\nt = {t_frame:.3f} s (sensed peak at {t_peak:.3f} s)").name
+            title=f"{title}\nt = {t_frame:.3f} s ({'sensed' if framed else 'raw'} peak at "
+                  f"{t_peak:.3f} s)").name
     summary["figures"] = figures
     write_summary(summary, out)
     return summary

@@ -115,3 +115,50 @@ def test_the_chart_draws_the_sweep_with_its_bands(swept, capsys):
     raw = pd.read_csv(out / "design_chart_raw.csv")
     assert raw["mean_N"].to_numpy() == pytest.approx(runs["raw_peak_N"].to_numpy(), rel=1e-5)
     assert "never measured" in (out / "design_chart_raw.md").read_text()
+
+
+def test_a_chart_refuses_a_table_its_runs_contradict(swept, tmp_path, capsys):
+    # issue 29: the chart trusted runs.csv; a row edited to another force is now caught by
+    # reading the run it names
+    _, out, _ = swept
+    bad = tmp_path / "out"
+    shutil.copytree(out, bad)
+    runs = pd.read_csv(bad / "runs.csv")
+    runs.loc[0, "sensed_peak_N"] *= 1.5
+    runs.to_csv(bad / "runs.csv", index=False)
+    capsys.readouterr()
+    assert main(["chart", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert "row 1 has sensed_peak_N=" in err and "does not match its runs" in err
+    assert not (bad / "design_chart_sensed.png").exists()
+
+
+def test_run_file_verify_rehashes_an_edit_that_keeps_size_and_mtime(swept, tmp_path, capsys,
+                                                                    monkeypatch):
+    # issue 29: `flume run FILE --verify` dropped --verify, so a same-size, same-mtime edit of
+    # forces.txt was read back as a result.  A copy of the store (copy2 keeps the mtimes),
+    # and no LIGGGHTS: with --verify the run is found damaged and set aside, then the re-run
+    # cannot start (exit 3); without it the edited copy is what reuse trusts (exit 0).
+    import os
+
+    _, _, store = swept
+    copy = tmp_path / "runs"
+    shutil.copytree(store, copy)
+    run_dir = sorted(copy.glob("flume-*"))[0]
+    forces = run_dir / "forces.txt"
+    st = forces.stat()
+    text = forces.read_text()
+    i = text.rindex("\n", 0, len(text) - 1) + 1          # the last line: one digit changed
+    last = text[i:]
+    j = next(k for k, c in enumerate(last) if c.isdigit() and c != "9")
+    forces.write_text(text[:i] + last[:j] + str(int(last[j]) + 1) + last[j + 1:])
+    os.utime(forces, ns=(st.st_atime_ns, st.st_mtime_ns))
+    assert forces.stat().st_size == st.st_size
+    scenario = run_dir / "scenario.toml"
+    capsys.readouterr()
+    assert main(["run", str(scenario), "--store", str(copy), "--out", str(tmp_path / "r")]) == 0
+    monkeypatch.setenv("LIGGGHTS_BINARY", "no-such-liggghts")
+    assert main(["run", str(scenario), "--store", str(copy), "--verify"]) == 3
+    err = capsys.readouterr().err
+    assert f"run {run_dir} is damaged: forces.txt differs from its SHA-256" in err
+    assert not run_dir.exists() and list(copy.glob(f".broken-{run_dir.name}-*"))
