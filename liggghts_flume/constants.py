@@ -10,6 +10,8 @@
   calibrate, the packer): 200 spheres a template.  One bound for every verb, so a clump
   ``flume stones`` shows is one ``flume run`` can run; the paper's clumps have 12, the
   criticism tried 24, and the packing time grows about linearly beyond.
+* ``MAX_SEED``: the largest random seed of a cluster (the seeds LIGGGHTS is given derive from it
+  and must fit a signed 32-bit integer); one bound for run, stones and sweeps.
 * ``MAX_RUN_S``, ``MAX_FORCE_RATE_HZ``: the longest flume run (s after the door opens) and the
   finest force series (Hz) a RunControl allows; the pad settings are bounded by the same.
 """
@@ -20,3 +22,4 @@ MAX_DAMPING_RATIO = 0.685
 MAX_SPHERES_PER_CLUMP = 200
 MAX_RUN_S = 60.0
 MAX_FORCE_RATE_HZ = 1e6
+MAX_SEED = 2**31 - 1

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 from .calfile import require
 from . import calibrated as _calibrated
 from .calibrated import SHAPES, calibrated_contact, read_calibrated
-from .constants import MAX_FORCE_RATE_HZ, MAX_RUN_S, MAX_SPHERES_PER_CLUMP
+from .constants import MAX_FORCE_RATE_HZ, MAX_RUN_S, MAX_SEED, MAX_SPHERES_PER_CLUMP
 from .contact import ContactModel
 from .errors import check_choice, check_int, check_positive, check_range, FlumeInputError
 from .geometry import Flume
@@ -134,7 +134,7 @@ class Scenario:
         if self.contact is not None and not isinstance(self.contact, ContactModel):
             raise FlumeInputError("contact", type(self.contact).__name__, "a ContactModel or None")
         # integers only: seed=2.0 would hash to a run of its own, the same as seed=2's
-        _integer("seed", self.seed, 0, 2**31 - 1)
+        _integer("seed", self.seed, 0, MAX_SEED)
         _integer("spheres_per_clump", self.spheres_per_clump, 1, MAX_SPHERES_PER_CLUMP)
         if self.n_stones is not None:
             _integer("n_stones", self.n_stones, 1, cluster_spec(self.cluster).n_stones)

@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from liggghts_flume.atomic import write_csv, write_text, writing
 from liggghts_flume.errors import FlumeInputError, ReadError, check_choice
 from liggghts_flume.models import PadSettings
 from liggghts_flume.scoring import FORCE_FLOOR_N
@@ -196,13 +197,15 @@ def design_chart(sweep_dir: Path | str, out: Path | str | None = None, *, force:
     fig.suptitle(f"Design chart: {Path(sweep['sweep_file']).name}, {force} peak", fontsize=11)
     fig.text(0.01, 0.005, _wrap(cap, 145 * len(panels)), fontsize=7, va="bottom", ha="left")
     fig.tight_layout(rect=(0, 0.15 if len(panels) == 1 else 0.10, 1, 0.96))
+    # each file atomically: a full disk leaves the old file or none, never half of one
     png = out / f"design_chart_{force}.png"
-    fig.savefig(png, dpi=130)
-    plt.close(fig)
-    csv = out / f"design_chart_{force}.csv"
-    table.to_csv(csv, index=False, float_format="%.6g")
-    md = out / f"design_chart_{force}.md"
-    md.write_text(f"![design chart]({png.name})\n\n{cap}\n")
+    try:
+        with writing(png) as tmp:
+            fig.savefig(tmp, dpi=130, format="png")
+    finally:
+        plt.close(fig)
+    csv = write_csv(table, out / f"design_chart_{force}.csv")
+    md = write_text(out / f"design_chart_{force}.md", f"![design chart]({png.name})\n\n{cap}\n")
     return {"png": png, "csv": csv, "caption": md, "bands": bands, "table": table}
 
 

@@ -28,7 +28,7 @@ import numpy as np
 import pandas as pd
 
 from ..atomic import write_bytes
-from ..constants import MAX_SPHERES_PER_CLUMP
+from ..constants import MAX_SEED, MAX_SPHERES_PER_CLUMP
 from ..errors import FlumeInputError, check_choice, check_int, check_range
 from .gradation import fit_gradation, generate_stone_sizes, rng_for
 from . import packing as packing_module
@@ -196,7 +196,7 @@ def build_cluster(name: str | ClusterSpec = "C1", representation: str = "clumps"
     t0 = time.perf_counter()
     spec = cluster_spec(name)
     representation = check_choice("representation", representation, REPRESENTATIONS)
-    seed = check_int("seed", seed, 0)
+    seed = check_int("seed", seed, 0, MAX_SEED)
     size_classes = check_int("size_classes", size_classes, 1, 20)
     if shape_files is not None:
         shapes = load_shape_files(shape_files)

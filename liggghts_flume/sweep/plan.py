@@ -35,6 +35,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from ..atomic import write_text
 from ..campaign.execute import DaskExecutor, LocalPool
 from ..campaign.results import (finish_in_progress, write_csv_atomic, write_in_progress,
                                 write_json_atomic)
@@ -206,8 +207,8 @@ def run_sweep(plan: SweepPlan, out: Path | str, *, store: Path | str | None = No
     if bar is not None:
         bar.close()
     # the sweep's files together, once every run was tried: a runs.csv there is a finished one
-    (out / "sweep.toml").write_text(plan.text)
-    (out / "base-scenario.toml").write_text(canonical_toml(plan.base))
+    write_text(out / "sweep.toml", plan.text)
+    write_text(out / "base-scenario.toml", canonical_toml(plan.base))
     write_csv_atomic(_table(rows, plan), out / "runs.csv")
     wall = time.monotonic() - t0
     computed = sum(r["created_utc"] >= started for r in rows)
