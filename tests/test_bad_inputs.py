@@ -308,6 +308,10 @@ CLI = [
      E + r".*runs.csv: (empty|no rows)"),
     ("chart-out-under-file", ["chart", "{sweep_negative}", "--out", "{a_file}/o"], 2,
      E + r"--out=.*writable"),
+    ("chart-out-a-file", ["chart", "{sweep_negative}", "--out", "{a_file}"], 2,
+     E + r"--out=.*is not allowed: a writable directory \(.* is a file\)"),
+    ("sweep-out-a-file", ["sweep", "{sweep_window.toml}", "--out", "{a_file}"], 2,
+     E + r"--out=.*is not allowed: a writable directory \(.* is a file\)"),
     ("campaign-from-runs-empty", ["campaign", "--from-runs", "{empty.csv}", "--out", "{tmp}/c"], 2,
      E + r".*empty.csv: .*empty"),
     ("campaign-from-runs-foreign", ["campaign", "--from-runs", "{foreign.csv}", "--out",
@@ -533,8 +537,13 @@ def test_api_bad_input(case_id, call, first, sandbox):
     assert line.startswith(first) or first in line, line
 
 
-def test_the_matrix_has_at_least_60_cases():
-    assert len(CLI) + len(API) >= 60
+def test_the_readme_counts_the_matrix_as_it_is():
+    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
+    m = re.search(r"`tests/test_bad_inputs.py` holds (\d+) cases \((\d+) command lines, "
+                  r"(\d+) API\s+calls\)", readme)
+    assert m, "the README's reliability paragraph names the matrix's size"
+    assert tuple(map(int, m.groups())) == (len(CLI) + len(API), len(CLI), len(API))
+    assert len({c[0] for c in CLI + API}) == len(CLI) + len(API)       # ids are unique
 
 
 def test_a_corrupt_packing_cache_entry_is_packed_again_with_a_warning(sandbox, capsys):

@@ -271,3 +271,33 @@ def test_one_clump_resolution_bound_in_every_verb():
                  lambda: DropPlan(spheres_per_clump=n)):
         with pytest.raises(FlumeInputError, match=rf"spheres_per_clump={n} .*\[1, 200\]"):
             call()
+
+
+def test_a_pad_with_no_frame_in_the_run_is_drawn_around_the_raw_peak(tmp_path):
+    # issue 29: `flume run --shape spheres --max-time 0.5 --model extended-v2` (a 1.438 Hz
+    # scan, no frame in 0.5 s) raised "Axis limits cannot be NaN or Inf" in the report
+    import numpy as np
+
+    from postproc.figures import plot_force_history
+    from postproc.sensor import SensedForce, TactileSensor
+
+    none = np.zeros(0)
+    sensed = SensedForce(none, none, none, np.zeros((0, 0), bool), False,
+                         TactileSensor(sampling_rate_hz=1.438, frame="scan"))
+    assert np.isnan(sensed.peak_time_s)
+    t = np.arange(1, 10001) * 5e-5
+    raw = np.where(np.abs(t - 0.3) < 0.01, 50.0, 0.0)
+    png = plot_force_history(t, raw, sensed, tmp_path / "wall_force.png", title="x")
+    assert png.stat().st_size > 10000
+
+
+def test_a_campaign_whose_runs_fail_exits_4(tmp_path, monkeypatch, capsys):
+    # the README's exit code 4, for the campaign as for the sweep above
+    monkeypatch.setenv("LIGGGHTS_BINARY", "no-such-liggghts")
+    monkeypatch.setenv("LIGGGHTS_FLUME_CACHE", str(tmp_path / "cache"))
+    base = tmp_path / "base.toml"
+    base.write_text("[cluster]\nreduced_to = 3\n")
+    assert main(["campaign", "--small", "--seeds", "1", "--base", str(base), "--workers", "1",
+                 "--no-figures", "--out", str(tmp_path / "c"), "--store",
+                 str(tmp_path / "runs")]) == 4
+    assert "flume: campaign incomplete: 4 run(s) failed" in capsys.readouterr().err
