@@ -957,8 +957,8 @@ def handled(call, command: str) -> int:
         if err.errno not in _FILE_ERRNOS:
             raise
         where = err.filename if err.filename is not None else "a file"
-        print(f"flume: error: {where}: {err.strerror or err} (nothing half-written is left: "
-              "free the space or choose another path, then run again)", file=sys.stderr)
+        print(f"flume: error: {where}: {err.strerror or err} (free the space or choose "
+              "another path, then run again: finished runs are kept)", file=sys.stderr)
         return 2
 
 

@@ -10,8 +10,11 @@ A finished run is reused only while its files match the manifest: each file's si
 mtime are compared with those recorded (cheap), and its SHA-256 is recomputed when they
 differ or when the store is opened with ``verify=True``.  A damaged run (or a directory
 with that name but no manifest) is never read: it is set aside as ``.broken-*`` with a
-warning naming it, and the run is made again.  ``scan``/``clean`` list and remove broken
-entries and stale ``.tmp-*`` directories (``flume store check|clean``).
+warning naming it, and the run is made again.  The manifest itself must match the run: its
+kind and parameters hash to the directory's key, and (runs made since issue 29) its content to
+its own ``manifest_sha256``.  One key is made by one process at a time: the maker holds a
+``flock`` on ``.lock-<key>``; another waits, then reuses the finished run.  ``scan``/``clean``
+list and remove broken entries and stale ``.tmp-*`` directories (``flume store check|clean``).
 """
 
 from __future__ import annotations
