@@ -146,6 +146,8 @@ def cmd_stones(a) -> int:
     from .scenario import SHAPES
 
     check_choice("shape", a.shape, SHAPES)
+    # the run's bound, whatever the shape (build_cluster reads it for clumps only)
+    check_int("spheres_per_clump", a.spheres_per_clump, 1, MAX_SPHERES_PER_CLUMP)
     cluster = build_cluster(a.cluster, a.shape, seed=a.seed, spheres_per_clump=a.spheres_per_clump)
     print(cluster.templates_table().to_string(index=False))
     print()

@@ -343,6 +343,8 @@ CLI = [
                                "--causes", ""], 2, E + r"--causes='' is not allowed"),
     ("stones-seed-2e31", ["stones", "--seed", "2147483648"], 2,
      E + r"seed=2147483648 is not allowed: an integer in \[0, 2.14748e\+09\]"),
+    ("stones-spheres-spc-300", ["stones", "--shape", "spheres", "--spheres-per-clump", "300"], 2,
+     E + r"spheres_per_clump=300 is not allowed: an integer in \[1, 200\]"),
     ("stones-spc-300", ["stones", "--spheres-per-clump", "300"], 2,
      E + r"spheres_per_clump=300 is not allowed: an integer in \[1, 200\]"),
 ]
