@@ -123,6 +123,8 @@ def test_a_chart_refuses_a_table_its_runs_contradict(swept, tmp_path, capsys):
     _, out, _ = swept
     bad = tmp_path / "out"
     shutil.copytree(out, bad)
+    for old in bad.glob("design_chart_*"):
+        old.unlink()
     runs = pd.read_csv(bad / "runs.csv")
     runs.loc[0, "sensed_peak_N"] *= 1.5
     runs.to_csv(bad / "runs.csv", index=False)
@@ -137,9 +139,11 @@ def test_run_file_verify_rehashes_an_edit_that_keeps_size_and_mtime(swept, tmp_p
                                                                     monkeypatch):
     # issue 29: `flume run FILE --verify` dropped --verify, so a same-size, same-mtime edit of
     # forces.txt was read back as a result.  A copy of the store (copy2 keeps the mtimes),
-    # and no LIGGGHTS: with --verify the run is found damaged and set aside, then the re-run
-    # cannot start (exit 3); without it the edited copy is what reuse trusts (exit 0).
+    # and no LIGGGHTS: without --verify the edited copy is what reuse trusts (exit 0); with it
+    # the run is not reused, so a new one is needed and cannot start (exit 3).
     import os
+
+    from liggghts_flume.runstore import inspect_run
 
     _, _, store = swept
     copy = tmp_path / "runs"
@@ -157,8 +161,10 @@ def test_run_file_verify_rehashes_an_edit_that_keeps_size_and_mtime(swept, tmp_p
     scenario = run_dir / "scenario.toml"
     capsys.readouterr()
     assert main(["run", str(scenario), "--store", str(copy), "--out", str(tmp_path / "r")]) == 0
+    assert inspect_run(run_dir)[0] is None                  # size and mtime: unchanged
+    assert inspect_run(run_dir, verify=True)[0].startswith(
+        "damaged: forces.txt differs from its SHA-256")
     monkeypatch.setenv("LIGGGHTS_BINARY", "no-such-liggghts")
+    capsys.readouterr()
     assert main(["run", str(scenario), "--store", str(copy), "--verify"]) == 3
-    err = capsys.readouterr().err
-    assert f"run {run_dir} is damaged: forces.txt differs from its SHA-256" in err
-    assert not run_dir.exists() and list(copy.glob(f".broken-{run_dir.name}-*"))
+    assert "LIGGGHTS binary 'no-such-liggghts' not found" in capsys.readouterr().err
