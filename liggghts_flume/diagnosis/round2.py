@@ -82,7 +82,11 @@ def criticize(features: pd.DataFrame, out_dir: Path | str | None = None, *,
             single.append({"cause": name, "error": why})
             continue
         f = joint.fit(data, m, pts=pts, pred=pred)
-        res, fits = joint.held_out(data, m, pts=pts, pred=pred)
+        try:
+            res, fits = joint.held_out(data, m, pts=pts, pred=pred)
+        except FlumeInputError as err:     # no training cell it predicts: no score at all
+            single.append({"cause": name, "error": str(err)})
+            continue
         single.append({"cause": name, "shape": "both" if name == "shape" else shape,
                        "estimate": f.estimate[name], "ci": f.ci.get(name),
                        "plausibility": judge(name, f.estimate[name]),
