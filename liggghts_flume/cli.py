@@ -29,14 +29,17 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import errno
 import json
 import logging
 import shlex
 import sys
 from pathlib import Path
 
-from .errors import (FlumeError, FlumeInputError, Interrupted, ReadError, SolverFailed,
-                     SolverNotFound, check_int, check_writable)
+from .constants import MAX_SPHERES_PER_CLUMP
+from .errors import (FlumeError, FlumeInputError, Interrupted, ReadError, RunsFailed,
+                     SolverFailed, SolverNotFound, check_int, check_name, check_nonempty,
+                     check_writable)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -143,6 +146,8 @@ def cmd_stones(a) -> int:
     from .scenario import SHAPES
 
     check_choice("shape", a.shape, SHAPES)
+    # the run's bound, whatever the shape (build_cluster reads it for clumps only)
+    check_int("spheres_per_clump", a.spheres_per_clump, 1, MAX_SPHERES_PER_CLUMP)
     cluster = build_cluster(a.cluster, a.shape, seed=a.seed, spheres_per_clump=a.spheres_per_clump)
     print(cluster.templates_table().to_string(index=False))
     print()
@@ -165,10 +170,13 @@ def cmd_run(a) -> int:
             from .sweep.run_file import run_scenario
 
             sf = load_scenario_file(a.file)
-            _export(read_record(run_scenario(sf, a.store)).path, None, 1, sf.model)
+            store = RunStore(a.store, verify=a.verify)
+            _export(read_record(run_scenario(sf, store), verify=a.verify).path, None, 1,
+                    sf.model)
         return rc
     model = load_model(a.model)
     scenario = model.apply(_scenario(a))
+    model.pad.check_run(scenario.control)      # the model's pads can read this run
     record = run_flume(scenario, store=RunStore(a.store, verify=getattr(a, "verify", False)))
     print(f"run directory: {record.path} (model: {model.label()})")
     rc = _report(record.path, Path(a.out) if a.out else record.path / "report", model,
@@ -234,11 +242,21 @@ def _campaign_from_runs(a, model) -> int:
                               f"a model without contact changes ({model.label()} changes "
                               f"{', '.join(model.contact)}: its runs differ; run the campaign)")
     path = Path(a.from_runs)
-    if not path.exists():
+    if not path.is_file():
         raise ReadError(f"{path}: no runs.csv")
     from .runstore import inspect_run
 
-    dirs = pd.read_csv(path)["run_dir"].tolist()
+    try:
+        table = pd.read_csv(path, encoding="utf-8")
+    except pd.errors.EmptyDataError:
+        raise ReadError(f"{path}: empty (a campaign's runs.csv has a row per run)") from None
+    except (UnicodeDecodeError, pd.errors.ParserError) as exc:
+        raise ReadError(f"{path}: not a CSV table ({str(exc).splitlines()[0]})") from None
+    if "run_dir" not in table.columns or table.empty:
+        raise ReadError(f"{path}: not a campaign's runs.csv (a column run_dir and a row per "
+                        f"run; found {', '.join(map(str, table.columns)) or 'no columns'}, "
+                        f"{len(table)} rows)")
+    dirs = table["run_dir"].astype(str).tolist()
     broken = [(d, problem) for d in dirs if (problem := inspect_run(Path(d))[0]) is not None]
     if broken:
         raise ReadError(f"{len(broken)} runs of {path} are missing, unfinished or damaged, e.g. "
@@ -359,6 +377,15 @@ def cmd_calibrate(a) -> int:
     if a.quick:                              # a smoke test never replaces inputs/calibrated.toml
         out = out / "quick"
         path = out / "calibrated.toml"
+    shapes = calibrated.SHAPES
+    if a.shapes is not None:
+        shapes = tuple(x.strip() for x in a.shapes.split(","))
+        for x in shapes:
+            if x not in calibrated.SHAPES:
+                raise FlumeInputError("--shapes", a.shapes, "a comma-separated list of "
+                                      + ", ".join(calibrated.SHAPES))
+    if a.spheres_per_clump is not None:          # checked before the file is started
+        check_int("spheres_per_clump", a.spheres_per_clump, 1, MAX_SPHERES_PER_CLUMP)
     model = {"normal_law": a.law, "rolling_model": a.rolling_model,
              "spheres_per_clump": a.spheres_per_clump}
     if path is not None:
@@ -368,7 +395,6 @@ def cmd_calibrate(a) -> int:
                               "with --calibration FILE (inputs/calibrated.toml is the "
                               "default model's)")
     n_clump = calibrated.calibration_model(path)["spheres_per_clump"]
-    shapes = tuple(a.shapes.split(",")) if a.shapes else calibrated.SHAPES
     if a.test == "drop":
         plan = cal.DropPlan.quick() if a.quick else cal.DropPlan()
         plan = dataclasses.replace(plan, shapes=shapes, spheres_per_clump=n_clump,
@@ -427,7 +453,7 @@ def _report(run_dir: Path, out: Path, model=None, response_times_s=None) -> int:
         meas = (f"   measured {summary['measured_mean_N']:.1f} ± {summary['measured_sd_N']:.1f} N "
                 f"(Table 2, 3 tests)")
     print(f"impact force on the wall (sensed): {summary['impact_force_N']:.1f} N{meas}")
-    print(f"raw peak force: {summary['raw_peak_force_N']:.1f} N; stones inserted "
+    print(f"raw peak force: {summary['raw_peak_force_N'] + 0.0:.1f} N; stones inserted "
           f"{summary['n_stones_inserted']}, lost {summary['n_stones_lost']}; "
           f"LIGGGHTS wall-clock {summary['wallclock_s']:.0f} s")
     loads = summary["design_loads"]["loads"]
@@ -701,6 +727,8 @@ def cmd_adopt(a) -> int:
                               f"an estimate in its plausible range [{p.lo:g}, {p.hi:g}] "
                               f"({p.basis}); outside it the fit absorbs another error "
                               "(--allow-implausible adopts it anyway)")
+    if a.name is not None:           # the name becomes inputs/models/NAME.toml
+        check_name("--name", a.name)
     name = a.name or next_model_name()
     version = a.version if a.version is not None else _version_of(name)
     out = Path(a.out) if a.out else MODEL_DIR / f"{name}.toml"
@@ -744,6 +772,9 @@ def cmd_criticize(a) -> int:
     from .diagnosis import features as F
     from .diagnosis.round2 import criticize
 
+    if a.merge_store is not None and not Path(a.merge_store).is_dir():
+        # a missing store is not an empty one: it would add nothing and say so as a success
+        raise FlumeInputError("--merge-store", a.merge_store, "an existing run store directory")
     for flag, used in (("--variant", a.variant), ("--from-store", a.from_store),
                        ("--workers", a.workers is not None)):
         if used and not a.rerun:
@@ -800,8 +831,12 @@ def cmd_criticize(a) -> int:
 
 
 def cmd_recalibrate(a) -> int:
-    from .diagnosis.recalibrated import main
+    from .diagnosis.recalibrated import RECALIBRATIONS, main
 
+    known = [r.name for r in RECALIBRATIONS]
+    for n in a.names:                  # an unknown name would silently select nothing
+        if n not in known:
+            raise FlumeInputError("variant", n, "one of " + ", ".join(known))
     argv = list(a.names) + ["--store", a.store] + (["--workers", str(a.workers)]
                                                    if a.workers else [])
     return main(argv + (["--calibrate-only"] if a.calibrate_only else []))
@@ -831,11 +866,13 @@ def cmd_diagnose(a) -> int:
                               f"Tables 2-3) has only cells of --scenario paper, not of "
                               f"{a.scenario!r} (flume synthesize makes one)")
     read_measured(a.measured, sc)          # the whole file checked before any run
-    causes = [c.strip() for c in a.causes.split(",")] if a.causes else None
+    causes = [c.strip() for c in a.causes.split(",")] if a.causes is not None else None
     if causes:
         from .diagnosis.causes import get_cause
 
         for c in causes:
+            if not c:                        # "a,,b": an empty name is no cause
+                raise FlumeInputError("--causes", a.causes, "a comma-separated list of causes")
             get_cause(c)
     rep = diagnose(a.measured, a.scenario, out_dir=a.out, causes=causes, store_root=a.store,
                    workers=a.workers)
@@ -874,8 +911,21 @@ def cmd_store(a) -> int:
     return 1 if n_removable else 0
 
 
+# the positional arguments (named as they are, not as --options, in an error)
+_POSITIONAL = ("file", "sweep_file", "sweep_dir", "run_dir", "names", "test", "action")
+# OS errors of a file the user named or a disk the run writes to: one line, not a traceback
+# (any other OSError is a bug and keeps its traceback)
+_FILE_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM,
+                errno.EISDIR, errno.ENOTDIR, errno.ENAMETOOLONG}
+
+
 def _check_args(a) -> None:
-    """Counts are >= 1 and output paths writable: checked before anything runs or is made."""
+    """No option is empty, counts are >= 1 and output paths writable: checked before
+    anything runs or is made."""
+    for name, value in vars(a).items():
+        flag = name if name in _POSITIONAL else f"--{name.replace('_', '-')}"
+        for v in (value if isinstance(value, list) else [value]):
+            check_nonempty(flag, v)
     for name in getattr(a, "counts", ()):
         value = getattr(a, name, None)
         if value is not None:
@@ -883,7 +933,7 @@ def _check_args(a) -> None:
     for name, kind in getattr(a, "outputs", {}).items():
         value = getattr(a, name, None)
         if value is not None:
-            check_writable(f"--{name}", value, kind)
+            check_writable(name if name in _POSITIONAL else f"--{name}", value, kind)
 
 
 class _StderrHandler(logging.Handler):
@@ -913,9 +963,11 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def handled(call, command: str) -> int:
-    """The one top-level handler: a project error -> its message, exit 2; a LIGGGHTS failure
-    -> its error line and run directory, exit 3; SIGINT/SIGTERM -> what finished and how to
-    resume, exit 130/143; anything else is a bug and keeps its traceback."""
+    """The one top-level handler: a project error -> its message, exit 2 (also a file that
+    cannot be written: a full disk, a read-only or wrong-kind path); a LIGGGHTS failure -> its
+    error line and run directory, exit 3; some runs of a study failed -> which, exit 4;
+    SIGINT/SIGTERM -> what finished and how to resume, exit 130/143; anything else is a bug
+    and keeps its traceback."""
     from .interrupts import EXIT_CODES, handle_signals
 
     _setup_logging()
@@ -937,8 +989,19 @@ def handled(call, command: str) -> int:
     except SolverNotFound as err:
         print(f"flume: {err}", file=sys.stderr)
         return 3
+    except RunsFailed as err:
+        # the runs that finished are kept and their rows written; the others are listed
+        print(f"flume: incomplete: {err}", file=sys.stderr)
+        return 4
     except FlumeError as err:
         print(f"flume: error: {err}", file=sys.stderr)
+        return 2
+    except OSError as err:
+        if err.errno not in _FILE_ERRNOS:
+            raise
+        where = err.filename if err.filename is not None else "a file"
+        print(f"flume: error: {where}: {err.strerror or err} (free the space or choose "
+              "another path, then run again: finished runs are kept)", file=sys.stderr)
         return 2
 
 

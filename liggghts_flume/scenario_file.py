@@ -104,7 +104,10 @@ def read_toml(path: Path | str, kind: str) -> tuple[Path, str, dict]:
     path = Path(path)
     if not path.is_file():
         raise FlumeInputError(kind, str(path), "an existing .toml file")
-    text = path.read_text()
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise ReadError(f"{path}: not a TOML file (not UTF-8 text: byte {exc.start})") from None
     try:
         return path, text, tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -158,6 +161,7 @@ def scenario_from_dict(doc: dict, *, where: str = "<scenario>", base_dir: Path |
     ctl = {k: _number_like(v, RunControl, k) for k, v in doc.get("control", {}).items()}
     scen_kw["control"] = _build(RunControl, ctl, where, {k: ("control", k) for k in ctl})
     names = {"seed": ("cluster", "seed"), "n_stones": ("cluster", "reduced_to"),
+             "box_length_m": ("release", "box_length_m"),
              "shape": ("stones", "shape"), "spheres_per_clump": ("stones", "spheres_per_clump")}
     scenario = _build(Scenario, scen_kw, where, names)
 
@@ -170,6 +174,10 @@ def scenario_from_dict(doc: dict, *, where: str = "<scenario>", base_dir: Path |
     for k, v in doc.get("sensor", {}).items():
         pad_kw[k] = v if isinstance(v, str) else _number_like(v, PadSettings, k)
     pad = _build(PadSettings, pad_kw, where, {k: ("sensor", k) for k in pad_kw})
+    try:                         # the pads against this run: its length and force series
+        pad.check_run(scenario.control)
+    except FlumeInputError as e:
+        raise FlumeInputError(f"{where}: [sensor] {e.parameter}", e.value, e.allowed) from None
     return ScenarioFile(scenario, pad, model, path, text)
 
 
@@ -262,7 +270,15 @@ def _sizes(cl: dict, where: str, base_dir: Path) -> np.ndarray | None:
         if not p.is_file():
             raise FlumeInputError(f"{where}: [cluster] sizes_csv", cl["sizes_csv"],
                                   f"a CSV file (looked for {p})")
-        df = pd.read_csv(p)
+        try:
+            df = pd.read_csv(p, encoding="utf-8")
+        except pd.errors.EmptyDataError:
+            raise FlumeInputError(f"{where}: [cluster] sizes_csv", cl["sizes_csv"],
+                                  f"a CSV with a column d_eq_m ({p} is empty)") from None
+        except (UnicodeDecodeError, pd.errors.ParserError) as exc:
+            raise FlumeInputError(f"{where}: [cluster] sizes_csv", cl["sizes_csv"],
+                                  f"a CSV with a column d_eq_m ({p} is not CSV text: "
+                                  f"{str(exc).splitlines()[0]})") from None
         if "d_eq_m" not in df.columns:
             raise FlumeInputError(f"{where}: [cluster] sizes_csv", cl["sizes_csv"],
                                   "a CSV with a column d_eq_m (volume-equivalent diameter, m; "
@@ -309,10 +325,7 @@ def _contact(doc: dict, shape: str, where: str, base_dir: Path) -> ContactModel:
         if not p.is_file():
             raise FlumeInputError(f"{where}: [contact] file", str(p),
                                   "a TOML file of ContactModel fields")
-        try:
-            fdoc = tomllib.loads(p.read_text())
-        except tomllib.TOMLDecodeError as exc:
-            raise ReadError(f"{p}: not a TOML file ({exc})") from None
+        fdoc = read_toml(p, f"{where}: [contact] file")[2]
         allowed = [f.name for f in dataclasses.fields(ContactModel)]
         for k, v in fdoc.items():
             if k not in allowed:

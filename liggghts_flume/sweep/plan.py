@@ -29,13 +29,13 @@ import itertools
 import json
 import os
 import time
-import tomllib
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
 
 import pandas as pd
 
+from ..atomic import write_text
 from ..campaign.execute import DaskExecutor, LocalPool
 from ..campaign.results import (finish_in_progress, write_csv_atomic, write_in_progress,
                                 write_json_atomic)
@@ -149,11 +149,8 @@ def _base(base, path: Path):
         p = p if p.is_absolute() else path.parent / p
         if not p.is_file():
             raise FlumeInputError(f"{path}: base", base, f"a scenario file (looked for {p})")
-        text = p.read_text()
-        try:
-            return tomllib.loads(text), p.parent, p, text
-        except tomllib.TOMLDecodeError as exc:
-            raise ReadError(f"{p}: not a TOML file ({exc})") from None
+        _, text, doc = read_toml(p, f"{path}: base")
+        return doc, p.parent, p, text
     if isinstance(base, dict):
         return base, path.parent, None, ""
     raise FlumeInputError(f"{path}: base", base,
@@ -210,8 +207,8 @@ def run_sweep(plan: SweepPlan, out: Path | str, *, store: Path | str | None = No
     if bar is not None:
         bar.close()
     # the sweep's files together, once every run was tried: a runs.csv there is a finished one
-    (out / "sweep.toml").write_text(plan.text)
-    (out / "base-scenario.toml").write_text(canonical_toml(plan.base))
+    write_text(out / "sweep.toml", plan.text)
+    write_text(out / "base-scenario.toml", canonical_toml(plan.base))
     write_csv_atomic(_table(rows, plan), out / "runs.csv")
     wall = time.monotonic() - t0
     computed = sum(r["created_utc"] >= started for r in rows)
@@ -249,9 +246,33 @@ def _table(rows: list[dict], plan: SweepPlan) -> pd.DataFrame:
 
 
 def read_sweep_dir(sweep_dir: Path | str) -> tuple[pd.DataFrame, dict]:
-    """(runs.csv, sweep.json) of a sweep directory."""
+    """(runs.csv, sweep.json) of a sweep directory, each checked: readable, of a sweep (its
+    columns and keys) and with no negative or non-finite force (:func:`.rows.check_rows`)."""
+    from .rows import check_rows
+
     d = Path(sweep_dir)
+    if not d.is_dir():
+        raise FlumeInputError("sweep_dir", str(sweep_dir), "a sweep directory (flume sweep "
+                              "writes runs.csv and sweep.json there)")
     for name in ("runs.csv", "sweep.json"):
-        if not (d / name).exists():
+        if not (d / name).is_file():
             raise ReadError(f"{d}: no {name}; not a sweep directory (flume sweep writes it)")
-    return pd.read_csv(d / "runs.csv"), json.loads((d / "sweep.json").read_text())
+    try:
+        sweep = json.loads((d / "sweep.json").read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ReadError(f"{d / 'sweep.json'}: not JSON ({exc}); flume sweep writes it") from None
+    missing = [k for k in SWEEP_JSON_KEYS if not isinstance(sweep, dict) or k not in sweep]
+    if missing:
+        raise ReadError(f"{d / 'sweep.json'}: not a sweep's facts (no {', '.join(missing)})")
+    try:
+        runs = pd.read_csv(d / "runs.csv", encoding="utf-8")
+    except pd.errors.EmptyDataError:
+        raise ReadError(f"{d / 'runs.csv'}: empty (a finished sweep writes its rows there)") from None
+    except (UnicodeDecodeError, pd.errors.ParserError) as exc:
+        raise ReadError(f"{d / 'runs.csv'}: not a CSV table ({str(exc).splitlines()[0]})") from None
+    check_rows(runs, d / "runs.csv", ["case", *sweep["varied"], "seed", "shape"])
+    return runs, sweep
+
+
+# what design_chart reads of sweep.json
+SWEEP_JSON_KEYS = ("sweep_file", "pad", "varied", "sensor", "model", "shape")
