@@ -23,6 +23,7 @@ import numpy as np
 
 from ..design_formulas import HUNGR_1984_ALPHA, KWAN_2012_ALPHA, hydrodynamic_force_from_flux_N
 
+DESIGN_LOAD_COLUMNS = ("wall_force_5ms_peak_N", "wall_force_20ms_peak_N")   # since 2026-12-22
 FLOW_WINDOW_M = 0.10          # about two stone diameters of the paper's clusters (d_eq 4-6 cm)
 AVERAGE_WINDOW_S = 0.05       # the DEM wall force averaged over this, for the formula's side
 ROW_COLUMNS = [
@@ -35,7 +36,7 @@ ROW_COLUMNS = [
 
 
 # forces a row must hold as finite, non-negative numbers: what the chart draws
-FORCE_COLUMNS = ("sensed_peak_N", "raw_peak_N", "wall_force_50ms_peak_N")
+FORCE_COLUMNS = ("sensed_peak_N", "raw_peak_N", "wall_force_50ms_peak_N", *DESIGN_LOAD_COLUMNS)
 
 
 def check_rows(runs, path, key_columns=()) -> None:
@@ -45,6 +46,10 @@ def check_rows(runs, path, key_columns=()) -> None:
     from ..errors import ReadError
 
     missing = [c for c in (*key_columns, *ROW_COLUMNS) if c not in runs.columns]
+    if missing and set(missing) <= set(DESIGN_LOAD_COLUMNS):
+        raise ReadError(f"{path}: a sweep read before the design loads (no column "
+                        f"{', '.join(missing)}): run its flume sweep again, which re-reads the "
+                        "finished runs without running them")
     if missing:
         raise ReadError(f"{path}: not a sweep's runs.csv (no column {', '.join(missing[:3])}"
                         + (" ..." if len(missing) > 3 else "") + ")")
