@@ -147,7 +147,9 @@ def _measured(runs, planted, seed, path):
 # draws at 3, 7 and 13 Hz (4.1-9.4 SE; 63386 at 3 Hz only): 20 of 20 draws kept a cause at
 # family-wise p = 0.001; 13 the scan rate, 7 (all on packing 60779) the window, the scan rate
 # each time reported as not separated from it: a long window reads that packing's cells as a
-# slow scan does.
+# slow scan does.  With the cell-resampling bound added to the calibrated test (the rule as it
+# is): packings 60779, 62069, 63386, 58281 x 2 draws at 3 and 13 Hz (3.9-9.4 SE): 16 of 16
+# kept a cause; 12 the scan rate, 4 (packing 60779) the window with the scan rate tied.
 MIN_SCAN_EFFECT_SE = 4.0
 
 

@@ -370,9 +370,9 @@ def _selection_lines(path: list, steps: list, selected: list) -> list[str]:
         lines.append(f"\nStep {s['step']}: {s['n_options']} options (singles and pairs); "
                      f"the lead's held-out gain: family-wise p against the current model's "
                      f"scatter " + ", ".join(f"{k} {v:.4f}" for k, v in pf.items())
-                     + f" (kept: below {a:g}), lower bound with the cells resampled "
+                     + f" (needed: below {a:g}), lower bound with the cells resampled "
                      + ", ".join(f"{k} {v:.3f}" for k, v in lo.items())
-                     + f" (kept: above 0, one-sided {1 - a:.0%}), under every scheme; "
+                     + f" (needed: above 0, one-sided {1 - a:.0%}), under every scheme; "
                      f"intervals at {s['interval_level']:.4f}, located at chi² "
                      f"{s['chi2_located']:.2f}."
                      + (f" Not located: {', '.join(s['not_located'])}." if s.get("not_located")
