@@ -461,8 +461,10 @@ def _report(run_dir: Path, out: Path, model=None, response_times_s=None) -> int:
     print("design loads (the DEM's wall force, not a pad reading): impulse "
           f"{loads['impulse_Ns']:.1f} N s; peak averaged over "
           + ", ".join(f"{k[len('averaged_peak_'):-2]} {loads[k]:.0f} N" for k in avg)
-          + f"; energy past the toe {loads['impact_energy_J']:.1f} J "
-          "(validated by the seed scatter and their sensitivity to the wall's contact "
+          + ("; energy past the toe: none (the wall stands at the toe) "
+             if loads["impact_energy_J"] is None else
+             f"; energy past the toe {loads['impact_energy_J']:.1f} J ")
+          + "(validated by the seed scatter and their sensitivity to the wall's contact "
           "stiffness, results/design-loads/; the sensed force by the pad comparison)")
     print(f"summary and figures: {out}")
     return 0
