@@ -329,8 +329,10 @@ def killed_and_resumed(tmp_path_factory):
 def test_a_killed_campaign_loses_no_finished_run(killed_and_resumed):
     store, out, before, leftovers, resumed = killed_and_resumed
     assert 1 <= len(before) < 4
-    # the killed run in flight is a .tmp-* directory: never taken as finished
-    assert all(name.startswith(".tmp-") for name in leftovers)
+    # the killed run in flight is a .tmp-* directory: never taken as finished; its maker's
+    # lock file (.lock-<key>, a plain file whose flock died with the process) may remain
+    assert all(name.startswith((".tmp-", ".lock-")) for name in leftovers)
+    assert not list(store.glob(".lock-*"))     # the resumed campaign took and removed it
     runs = pd.read_csv(out / "runs.csv")
     assert len(runs) == 4 == len(resumed.runs)
     assert resumed.n_reused == len(before) and resumed.n_computed == 4 - len(before)
