@@ -15,6 +15,17 @@ kind and parameters hash to the directory's key, and (runs made since issue 29) 
 its own ``manifest_sha256``.  One key is made by one process at a time: the maker holds a
 ``flock`` on ``.lock-<key>``; another waits, then reuses the finished run.  ``scan``/``clean``
 list and remove broken entries and stale ``.tmp-*`` directories (``flume store check|clean``).
+
+A key holds the digest of the code that writes a run's inputs (``deck_templates``), so any
+edit to that code renames every run, also one that writes the same files (a new input check,
+a comment).  Such a run is not made again: when a key is missing, its inputs are written first
+(``prepare``) and a finished run whose parameters differ only in that digest and whose manifest
+records the same SHA-256 for every input file is the run (LIGGGHTS reads nothing else; how it is
+launched is keyed by the parameters, e.g. the release mode).  The new key then names it in
+``.alias-<key>.json``, so the next look costs no input writing.  Measured on the screening
+store (issue 29's input checks): 46 runs made again under the new digest had the same input
+files and, LIGGGHTS being deterministic, the same 31 output files as their originals; only
+``log.liggghts`` and ``screen.txt`` (timings) differed.
 """
 
 from __future__ import annotations
@@ -42,6 +53,8 @@ MANIFEST = "manifest.json"
 VERIFIED = ".verified.json"   # sizes and mtimes whose hashes were re-checked (a cache)
 CONTENT_SHA256 = "manifest_sha256"   # the manifest's own content hash, in the manifest
 LOCK = ".lock-"               # + the run's key: held (flock) while the run is being made
+ALIAS = ".alias-"             # + the run's key + .json: names the finished run with its inputs
+CODE_DIGESTS = ("deck_templates",)   # key fields that hash code, not the run's parameters
 STALE_AFTER_S = 86400.0       # a .tmp-* directory older than this is stale whatever its owner
 _FINAL = re.compile(r"^[a-z][a-z0-9_]*-[0-9a-f]{16}$")
 _TMP = re.compile(r"^\.tmp-(?P<key>.+?-[0-9a-f]{16})-(?P<pid>\d+)-(?P<ms>\d+)(?:-(?P<host>.+))?$")
@@ -62,6 +75,11 @@ def _jsonable(obj):
 
 def params_hash(params: dict) -> str:
     return hashlib.sha256(canonical_json(params).encode()).hexdigest()[:16]
+
+
+def _without_code(params: dict) -> dict:
+    """``params`` as its manifest holds them (JSON), without the code digests."""
+    return {k: v for k, v in json.loads(canonical_json(params)).items() if k not in CODE_DIGESTS}
 
 
 def file_sha256(path: Path) -> str:
@@ -188,12 +206,57 @@ class RunStore:
         return self.root / f"{kind}-{params_hash(params)}"
 
     def find(self, kind: str, params: dict) -> RunRecord | None:
-        """The intact finished run, or None (also for a damaged one, which is never read)."""
+        """The intact finished run, or None (also for a damaged one, which is never read).
+        A key whose run was found under an older code digest (``.alias-<key>.json``) is
+        that run."""
         path = self.path_for(kind, params)
-        if not path.exists():
+        if path.exists():
+            problem, manifest = inspect_run(path, self.verify)
+            return RunRecord(path, manifest) if problem is None else None
+        return self._aliased(path.name)
+
+    def _aliased(self, name: str) -> RunRecord | None:
+        try:
+            target = json.loads((self.root / f"{ALIAS}{name}.json").read_text())["run"]
+        except (OSError, ValueError, KeyError, TypeError):
             return None
-        problem, manifest = inspect_run(path, self.verify)
-        return RunRecord(path, manifest) if problem is None else None
+        if not isinstance(target, str) or not _FINAL.match(target):
+            return None
+        problem, manifest = inspect_run(self.root / target, self.verify)
+        return RunRecord(self.root / target, manifest) if problem is None else None
+
+    def same_inputs(self, kind: str, params: dict, directory: Path) -> RunRecord | None:
+        """The intact finished run of ``kind`` whose parameters are ``params`` but for the
+        code digests (CODE_DIGESTS) and whose manifest has every file now in ``directory``
+        (the inputs just written) with the same SHA-256; None if there is none."""
+        want = _without_code(params)
+        inputs = {p.relative_to(directory).as_posix(): file_sha256(p)
+                  for p in sorted(Path(directory).rglob("*")) if p.is_file()}
+        if not inputs:
+            return None
+        for path in sorted(self.root.glob(f"{kind}-*")):
+            if not _FINAL.match(path.name):
+                continue
+            try:
+                manifest = json.loads((path / MANIFEST).read_text())
+                files, old = manifest["files"], manifest["parameters"]
+            except (OSError, ValueError, KeyError, TypeError):
+                continue
+            if (not isinstance(files, dict) or not isinstance(old, dict)
+                    or _without_code(old) != want
+                    or any(files.get(rel) != h for rel, h in inputs.items())):
+                continue
+            problem, manifest = inspect_run(path, self.verify)
+            if problem is None:
+                return RunRecord(path, manifest)
+        return None
+
+    def _alias(self, name: str, record: RunRecord) -> None:
+        from .atomic import writing
+
+        with writing(self.root / f"{ALIAS}{name}.json") as tmp:
+            tmp.write_text(json.dumps({"run": record.path.name, "reason": (
+                "the same parameters and input files; only the code digest differs")}))
 
     def _set_aside(self, path: Path, problem: str) -> None:
         aside = self.root / f".broken-{path.name}-{time.strftime('%Y%m%dT%H%M%S')}-{os.getpid()}"
@@ -203,17 +266,19 @@ class RunStore:
             return                                  # another process set it aside first
         log.warning("run %s is %s: set aside as %s, running it again", path, problem, aside.name)
 
-    def run(self, kind: str, params: dict, produce: Callable[[Path], dict]) -> RunRecord:
+    def run(self, kind: str, params: dict, produce: Callable[[Path], dict],
+            prepare: Callable[[Path], object] | None = None) -> RunRecord:
         """Return the finished run for ``params``, producing it if absent.
 
         ``produce(tmp_dir)`` writes inputs, runs LIGGGHTS, checks the outputs and returns the
-        manifest's extra fields; any exception leaves the final name untouched.
+        manifest's extra fields; any exception leaves the final name untouched.  With
+        ``prepare(tmp_dir)`` (writes the inputs only; ``produce`` then runs on them), a run
+        with the same inputs under an older code digest is reused (``same_inputs``).
         """
         final = self.path_for(kind, params)
-        if final.exists():                  # finished: no lock needed (a read-only store)
-            problem, manifest = inspect_run(final, self.verify)
-            if problem is None:
-                return RunRecord(final, manifest)
+        found = self.find(kind, params)     # finished: no lock needed (a read-only store)
+        if found is not None:
+            return found
         self.root.mkdir(parents=True, exist_ok=True)
         with self._lock(final.name):
             # another process may have finished it while this one waited for the lock
@@ -222,7 +287,10 @@ class RunStore:
                 if problem is None:
                     return RunRecord(final, manifest)
                 self._set_aside(final, problem)
-            return self._make(kind, params, final, produce)
+            found = self._aliased(final.name)
+            if found is not None:
+                return found
+            return self._make(kind, params, final, produce, prepare)
 
     @contextlib.contextmanager
     def _lock(self, name: str):
@@ -259,12 +327,21 @@ class RunStore:
                 pass
             os.close(fd)                    # releases the lock
 
-    def _make(self, kind: str, params: dict, final: Path, produce) -> RunRecord:
+    def _make(self, kind: str, params: dict, final: Path, produce, prepare=None) -> RunRecord:
         tmp = self.root / (f".tmp-{final.name}-{os.getpid()}-{int(time.time() * 1000)}-"
                            f"{platform.node() or 'host'}")
         tmp.mkdir()
         start = time.monotonic()
         try:
+            if prepare is not None:
+                prepare(tmp)
+                same = self.same_inputs(kind, params, tmp)
+                if same is not None:
+                    self._alias(final.name, same)
+                    shutil.rmtree(tmp, ignore_errors=True)
+                    log.info("run %s has the inputs of the finished run %s (only the code "
+                             "digest differs): reusing it", final.name, same.path.name)
+                    return same
             extra = produce(tmp)
         except KeyboardInterrupt:
             shutil.rmtree(tmp, ignore_errors=True)   # an interrupted run is of no use

@@ -192,3 +192,77 @@ def test_a_damaged_real_run_is_run_again_to_the_same_bytes(tmp_path, caplog, mon
         again = run_flume(scenario, store=store, progress=False)
     assert again.path == first.path and forces.read_bytes() == original
     assert f"run {first.path} is damaged: forces.txt differs" in caplog.messages[-1]
+
+
+# --- a code digest that moved, inputs that did not ----------------------------------------
+
+class Inputs:
+    """prepare(): writes the run's inputs (a deck), counting its calls."""
+
+    def __init__(self, deck="run 1000\n"):
+        self.calls, self.deck = 0, deck
+
+    def __call__(self, d):
+        self.calls += 1
+        (d / "in.liggghts").write_text(self.deck)
+
+
+def test_a_run_under_an_older_code_digest_with_the_same_inputs_is_reused(store):
+    produce, inputs = Producer(), Inputs()
+    old = store.run("flume", {"x": 1, "deck_templates": "aaaa"}, produce, inputs)
+    assert (old.path / "in.liggghts").is_file() and produce.calls == 1
+    new_key = {"x": 1, "deck_templates": "bbbb"}        # an input check added: same files
+    again = store.run("flume", new_key, produce, inputs)
+    assert again.path == old.path and produce.calls == 1 and inputs.calls == 2
+    assert not store.path_for("flume", new_key).exists()
+    alias = store.root / f".alias-{store.path_for('flume', new_key).name}.json"
+    assert json.loads(alias.read_text())["run"] == old.path.name
+    # the alias answers later looks without writing the inputs again
+    assert store.find("flume", new_key).path == old.path
+    assert store.run("flume", new_key, produce, inputs).path == old.path and inputs.calls == 2
+    assert not list(store.root.glob(".tmp-*"))
+
+
+@pytest.mark.parametrize("change", ["inputs", "parameters"])
+def test_a_run_with_other_inputs_or_parameters_is_not_taken_for_it(store, change):
+    produce = Producer()
+    old = store.run("flume", {"x": 1, "deck_templates": "aaaa"}, produce, Inputs())
+    key = {"x": 1 if change == "inputs" else 2, "deck_templates": "bbbb"}
+    deck = "run 2000\n" if change == "inputs" else "run 1000\n"
+    new = store.run("flume", key, produce, Inputs(deck))
+    assert new.path != old.path and produce.calls == 2
+    assert new.path == store.path_for("flume", key)
+    assert (new.path / "in.liggghts").read_text() == deck
+
+
+def test_an_alias_to_a_damaged_run_is_not_followed(store):
+    produce, inputs = Producer(), Inputs()
+    old = store.run("flume", {"x": 1, "deck_templates": "aaaa"}, produce, inputs)
+    new_key = {"x": 1, "deck_templates": "bbbb"}
+    store.run("flume", new_key, produce, inputs)
+    (old.path / "forces.txt").write_text("# t wall\n0.0 9.0\n")        # damaged since
+    assert store.find("flume", new_key) is None
+    made = store.run("flume", new_key, produce, inputs)
+    assert made.path == store.path_for("flume", new_key) and produce.calls == 2
+    assert (made.path / "forces.txt").read_text() == FORCES
+
+
+@pytest.mark.liggghts
+def test_a_changed_input_writer_that_writes_the_same_files_reuses_the_run(tmp_path,
+                                                                             monkeypatch):
+    """Issue 29's input checks moved the flume digest and 46 screening runs were made again,
+    byte-identical but for the timings: a new digest over the same input files is the run."""
+    from liggghts_flume.experiments import flume
+    from liggghts_flume.experiments.flume import run_flume
+
+    from .tiny_campaign import scenarios
+
+    monkeypatch.setenv("LIGGGHTS_FLUME_CACHE", str(tmp_path / "cache"))
+    scenario, store = scenarios(1)[0], RunStore(tmp_path / "runs")
+    first = run_flume(scenario, store=store, progress=False)
+    monkeypatch.setattr(flume, "templates_digest", lambda kind: "0123456789abcdef")
+    assert flume.run_key(scenario)["deck_templates"] == "0123456789abcdef"
+    again = run_flume(scenario, store=store, progress=False)
+    assert again.path == first.path
+    assert again.manifest["created_utc"] == first.manifest["created_utc"]
+    assert sorted(p.name for p in store.root.glob("flume-*")) == [first.path.name]

@@ -17,7 +17,11 @@ from . import flume as _flume
 
 
 def run_path(scenario: Scenario, store: RunStore) -> Path:
-    return store.path_for("flume", _flume.run_key(scenario))
+    """The directory of ``scenario``'s run: its key's, or the finished run of the same inputs
+    that the key names (RunStore.find)."""
+    key = _flume.run_key(scenario)
+    found = store.find("flume", key)
+    return found.path if found is not None else store.path_for("flume", key)
 
 
 # A run in which LIGGGHTS loses a stone is run once more with this many steps per shortest
@@ -45,8 +49,9 @@ def finished_run(scenario: Scenario, store: RunStore) -> Path | None:
     """The directory of ``scenario``'s finished run -- or of its finer-step retry, which exists
     only because the original lost a stone -- or None."""
     for s in (scenario, retry_scenario(scenario)):
-        if s is not None and store.find("flume", _flume.run_key(s)) is not None:
-            return run_path(s, store)
+        found = None if s is None else store.find("flume", _flume.run_key(s))
+        if found is not None:
+            return found.path
     return None
 
 

@@ -49,12 +49,19 @@ def run_experiment(template: ExperimentTemplate, spec, *, store: RunStore | None
     profile = profile or Profile()
     version = liggghts_version(profile.binary)
 
+    written = {}
+
+    def prepare(tmp: Path) -> None:
+        # the inputs first: a finished run with the same files under an older code digest
+        # is this run (RunStore.same_inputs), and nothing is run
+        written["facts"] = template.write_inputs(spec, tmp)
+
     def produce(tmp: Path) -> dict:
-        facts = template.write_inputs(spec, tmp)
+        facts = written["facts"]
         screen = template.execute(spec, tmp, profile, progress)
         results = template.read_results(spec, tmp, facts, screen)
         for name, text in (extra_files or {}).items():
             (tmp / name).write_text(text)
         return {"liggghts_version": version, **results, **(extra_manifest or {})}
 
-    return store.run(template.kind, template.key(spec), produce)
+    return store.run(template.kind, template.key(spec), produce, prepare)
