@@ -91,10 +91,6 @@ class ScenarioFile:
     path: Path | None = None
     text: str = ""
 
-    @property
-    def sensor_description(self) -> str:
-        return self.pad.describe()
-
 
 # --- reading ---------------------------------------------------------------------------
 

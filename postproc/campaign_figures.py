@@ -14,7 +14,6 @@ pyvista animation of one run from its particle dump.
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
@@ -194,49 +193,3 @@ def campaign_figures(out: Path | str) -> list[Path]:
     paths.append(plot_toe_vs_wall(runs, summary, out / "toe_vs_wall.png"))
     paths.append(plot_travel_modes(runs, out / "travel_modes.png"))
     return paths
-
-
-def animate_run(run_dir: Path | str, out: Path | str, *, max_frames: int = 50, fps: int = 10,
-                window_size=(800, 500)) -> Path:
-    """A GIF of one run from its particle dump (pyvista off-screen, imageio writer)."""
-    os.environ.setdefault("PYVISTA_OFF_SCREEN", "true")
-    import pyvista as pv
-
-    from .run import FlumeRunResult
-
-    result = FlumeRunResult(run_dir)
-    p = result.particles
-    p = p[p["t_s"] >= 0.0]
-    steps = np.array(sorted(p["step"].unique()))
-    steps = steps[np.linspace(0, steps.size - 1, min(max_frames, steps.size)).round().astype(int)]
-    pv.OFF_SCREEN = True
-    plotter = pv.Plotter(off_screen=True, window_size=list(window_size))
-    plotter.set_background("white")
-    for stl in sorted((Path(run_dir) / "meshes").glob("*.stl")):
-        opacity = 0.2 if stl.stem in ("sidewalls", "box", "door", "end_wall") else (
-            0.45 if stl.stem in ("wall", "wall_pad") else 1.0)
-        plotter.add_mesh(pv.read(stl), color="#cccccc" if stl.stem != "sheet" else "#4a4a4a",
-                         opacity=opacity)
-    # the whole flume, release box to run-out, from the side the door opens to
-    plotter.camera_position = [(1.6, -3.2, 2.6), (-0.55, 0.0, 0.45), (0.0, 0.0, 1.0)]
-    plotter.open_gif(str(out), fps=fps)
-    vmax = max(float(np.sqrt((p[["vx", "vy", "vz"]] ** 2).sum(axis=1)).max()), 0.1)
-    sphere = pv.Sphere(theta_resolution=12, phi_resolution=8)
-    actor = text = None
-    for step in steps:
-        f = p[p["step"] == step]
-        cloud = pv.PolyData(f[["x", "y", "z"]].to_numpy())
-        cloud["speed (m/s)"] = np.sqrt((f[["vx", "vy", "vz"]].to_numpy() ** 2).sum(axis=1))
-        cloud["radius"] = f["radius"].to_numpy()
-        glyphs = cloud.glyph(scale="radius", factor=2.0, geom=sphere, orient=False)
-        if actor is not None:
-            plotter.remove_actor(actor)
-            plotter.remove_actor(text)
-        actor = plotter.add_mesh(glyphs, scalars="speed (m/s)", cmap="viridis", clim=[0, vmax],
-                                 show_scalar_bar=False)
-        text = plotter.add_text(f"{result.params['cluster']} {result.params['shape']} "
-                                f"{result.params['flume']['slope_angle_deg']:g}° "
-                                f"t = {float(f['t_s'].iloc[0]):.2f} s", font_size=10, color="black")
-        plotter.write_frame()
-    plotter.close()
-    return Path(out)

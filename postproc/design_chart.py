@@ -27,7 +27,6 @@ import json
 import math
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
 from liggghts_flume.atomic import write_csv, write_text, writing

@@ -21,7 +21,6 @@ Times are seconds after the door opens, the clock of the force series.
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 

@@ -73,7 +73,6 @@ def flume_summary(result: FlumeRunResult, wall_sensor: TactileSensor | None = No
     }
     for pad in result.pads:
         if pad.startswith("base_pad"):
-            sensed = result.sense(pad, base_sensor)
             loc = "toe" if pad.endswith("toe") else "wall"
             out[f"base_{loc}_force_N"] = round(result.expected_peak(pad, base_sensor), 3)
             out[f"base_{loc}_raw_peak_N"] = round(float(result.normal_force(pad).max()), 3)

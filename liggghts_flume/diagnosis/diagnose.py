@@ -17,9 +17,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..errors import FlumeInputError, ReadError
+from ..errors import ReadError
 from . import stats
-from .causes import get_cause, REGISTRY
+from .causes import get_cause
 from .predict import run_and_observe
 from .scenarios import DiagnosisScenario, get_scenario
 

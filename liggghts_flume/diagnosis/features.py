@@ -18,13 +18,11 @@ run-cause values), is all the fits and the forward selection read: committed as
 from __future__ import annotations
 
 import json
-import math
 import os
 from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 from ..progress import counter
 
@@ -277,7 +275,3 @@ def describe_grid() -> dict:
             "base": {"frame": "integrate", "rate_hz": BASE_RATE_HZ, "window_s": BASE_WINDOW_S,
                      "response_time_s": BASE_RESPONSE_S, "wall_capacity_kpa": BASE_CAPACITY_KPA},
             "landing_to_wall_capacity": BASE_TO_WALL_CAPACITY}
-
-
-def _isclose(a, b) -> bool:
-    return math.isclose(float(a), float(b), rel_tol=1e-9, abs_tol=1e-12)

@@ -481,11 +481,6 @@ def _natural(cause: str, x: float) -> float:
     return float(f"{v:.4g}")
 
 
-def point_of(fitres: JointFit) -> dict:
-    """The scan coordinates of a fit's estimate (continuous: the posterior mean)."""
-    return {c: (v if is_discrete(c) else to_x(c, v)) for c, v in fitres.estimate.items()}
-
-
 def point_of_best(fitres: JointFit) -> dict:
     """The scan coordinates of a fit's best point (its chi^2 minimum)."""
     return {c: (v if is_discrete(c) else to_x(c, v)) for c, v in fitres.best_point.items()}

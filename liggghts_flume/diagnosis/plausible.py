@@ -25,7 +25,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ..contact import SURFACES
 
 
 @dataclass(frozen=True)
@@ -204,7 +203,3 @@ def judge(cause: str, value) -> str:
     if value is None or (isinstance(value, float) and math.isnan(value)):
         return "a choice"
     return plausible(cause).judge(value)
-
-
-def every_surface_cause() -> list[str]:
-    return [f"{s}_{p}" for s in SURFACES for p in ("friction", "restitution", "stiffness")]
