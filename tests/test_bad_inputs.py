@@ -539,11 +539,11 @@ def test_api_bad_input(case_id, call, first, sandbox):
     assert line.startswith(first) or first in line, line
 
 
-def test_the_readme_counts_the_matrix_as_it_is():
-    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
+def test_the_reliability_page_counts_the_matrix_as_it_is():
+    readme = (Path(__file__).resolve().parent.parent / "docs" / "reliability.md").read_text()
     m = re.search(r"`tests/test_bad_inputs.py` holds (\d+) cases \((\d+) command lines, "
                   r"(\d+) API\s+calls\)", readme)
-    assert m, "the README's reliability paragraph names the matrix's size"
+    assert m, "docs/reliability.md names the matrix's size"
     assert tuple(map(int, m.groups())) == (len(CLI) + len(API), len(CLI), len(API))
     assert len({c[0] for c in CLI + API}) == len(CLI) + len(API)       # ids are unique
 
