@@ -32,7 +32,7 @@ from ..errors import FlumeInputError, check_choice, check_int, check_range
 from .gradation import fit_gradation, generate_stone_sizes, rng_for
 from . import packing as packing_module
 from .packing import Packing, pack_spheres
-from .shapes import RockShape, generate_shapes, load_shape_files
+from .shapes import RockShape, StoneShape, generate_shapes, load_shape_files, stone_shape as _stone_shape
 from .spec import ClusterSpec, cluster_spec
 from .templates import StoneTemplate, mesh_template, sphere_template
 
@@ -179,14 +179,19 @@ def _packing(shape: RockShape, n_spheres, min_radius_ratio, overlap, resolution,
 
 def build_cluster(name: str | ClusterSpec = "C1", representation: str = "clumps", seed: int = 1,
                   spheres_per_clump: int = DEFAULT_SPHERES_PER_CLUMP, shape_files=None, *,
-                  n_shapes: int = 4, size_classes: int = 3, min_radius_ratio: float = 0.3,
-                  overlap: float = 0.7, resolution: int = 40, match_volume: bool = True) -> Cluster:
+                  n_shapes: int = 4, size_classes: int = 3, min_radius_ratio: float | None = None,
+                  overlap: float | None = None, resolution: int = 40, match_volume: bool = True,
+                  stone_shape: StoneShape | str | None = None) -> Cluster:
     """Build cluster ``name`` ("C1", "C2" or a ClusterSpec) from ``seed``.
 
     ``representation`` "clumps": each template is the sphere packing of its shape mesh (at most
     ``spheres_per_clump`` spheres, none below ``min_radius_ratio`` of the largest); "spheres": one
     sphere of the template's volume-equivalent diameter. ``shape_files`` (STL paths) replace the
     ``n_shapes`` generated shapes. Templates: shapes x ``size_classes``, largest first.
+    ``stone_shape`` (a :class:`~.shapes.StoneShape`; None: "rounded-v1", the generator before
+    issue 26 - a Scenario passes its own, by default the calibrated "faceted-v1") sets
+    the generated shapes and the clumps' ``overlap`` and ``min_radius_ratio``, unless those are
+    given here (then they win; a user's STL shapes take only the clump settings).
 
     Time on this 2-core machine: a first "clumps" build packs each shape once, about 1.3 s a shape
     (C1 or C2 with 4 shapes: about 5 s); the packings are cached per shape and parameters, so later
@@ -197,10 +202,13 @@ def build_cluster(name: str | ClusterSpec = "C1", representation: str = "clumps"
     representation = check_choice("representation", representation, REPRESENTATIONS)
     seed = check_int("seed", seed, 0)
     size_classes = check_int("size_classes", size_classes, 1, 20)
+    shape_spec = StoneShape.rounded_v1() if stone_shape is None else _stone_shape(stone_shape)
+    min_radius_ratio = shape_spec.min_radius_ratio if min_radius_ratio is None else min_radius_ratio
+    overlap = shape_spec.overlap if overlap is None else overlap
     if shape_files is not None:
         shapes = load_shape_files(shape_files)
     else:
-        shapes = generate_shapes(check_int("n_shapes", n_shapes, 1, 64), seed)
+        shapes = generate_shapes(check_int("n_shapes", n_shapes, 1, 64), seed, shape_spec)
     if len(shapes) > spec.n_stones // size_classes:
         raise FlumeInputError("n_shapes", len(shapes),
                               f"at most {spec.n_stones // size_classes} shapes for {size_classes} size classes "
