@@ -22,7 +22,8 @@ FREE_SECTIONS = ("targets", "meta")      # figures of record, not read by any ru
 # values are checked by calibration.calibration_model, which every reader of the file calls
 FREE_SECTIONS += ("model",)
 
-NUM, INT, BOOL, STR, LIST = "a number", "an integer", "true or false", "a string", "a list"
+NUM, INT, BOOL, STR, LIST, TABLE = ("a number", "an integer", "true or false", "a string",
+                                   "a list", "a table")
 # (type, range) of every key the calibration/ package writes; a range only where a run reads the value
 _COMMON = {"liggghts_version": (STR,), "date": (STR,), "note": (STR,), "run_dir": (STR,),
            "timestep_s": (NUM,), "within_tolerance": (BOOL,)}
@@ -40,7 +41,8 @@ KEYS = {
                  "simulated_cor_at_paper_damping_ratio", "drop_height_m")},
              **{k: (INT,) for k in ("simulated_cor_n", "n_orientations", "check_runs")},
              **{k: (STR,) for k in ("contact_from", "ensemble", "cor_definition")},
-             "sweep_damping_ratios": (LIST,)},
+             "sweep_damping_ratios": (LIST,),
+             "stone_shape": (TABLE,)},
     "heap": {**_COMMON,
              "friction": (NUM, (0.0, 10.0, True, False)),
              "rolling_friction": (NUM, (0.0, 1.0, False, False)),
@@ -50,7 +52,11 @@ KEYS = {
              **{k: (NUM,) for k in (
                  "simulated_repose_deg", "simulated_repose_sd_deg", "simulated_repose_sem_deg",
                  "tolerance_deg", "simulated_flank_deg", "paper_friction", "max_creep_m",
-                 "simulated_cor_at_this_friction", "simulated_cor_at_this_friction_sd")},
+                 "simulated_cor_at_this_friction", "simulated_cor_at_this_friction_sd",
+                 "shape_shortfall_deg")},
+             # the clumps' stone shape the heap calibrated (rocks/shapes.StoneShape fields;
+             # calibrated.stone_shape_preset reads it, and checks it there)
+             "stone_shape": (TABLE,),
              **{k: (INT,) for k in ("simulated_repose_n", "n_stones", "failed_heaps",
                                     "failed_sweep_heaps")},
              **{k: (STR,) for k in ("calibrated", "method")},
@@ -84,7 +90,7 @@ def _type_ok(kind: str, v) -> bool:
         return isinstance(v, int) and not isinstance(v, bool)
     if kind == NUM:
         return isinstance(v, (int, float)) and not isinstance(v, bool)
-    return isinstance(v, {STR: str, LIST: list}[kind])
+    return isinstance(v, {STR: str, LIST: list, TABLE: dict}[kind])
 
 
 def _in_range(v: float, lo: float, hi: float, lo_open: bool, hi_open: bool) -> bool:

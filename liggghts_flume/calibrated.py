@@ -27,6 +27,7 @@ from .constants import SHAPES
 from .contact import NORMAL_LAWS, ROLLING_MODELS, ContactModel, damping_ratio_from_cor
 from .errors import FlumeInputError, ReadError, check_choice, check_int
 from .paths import data_path
+from .rocks.shapes import StoneShape, shape_dict, stone_shape as _stone_shape
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 CALIBRATED_PATH = data_path("calibrated.toml")
@@ -51,17 +52,66 @@ def _read_cached(path: str, mtime_ns: int, size: int) -> dict:
 # What a calibration file is a calibration *of*: the contact law, the rolling-resistance model
 # and the clump resolution its drop and heap tests ran with ([model]; absent = these defaults).
 MODEL_DEFAULTS = {"normal_law": "hooke", "rolling_model": "epsd2", "spheres_per_clump": 12}
+# [model] stone_shape (optional): the clumps' stone-shape preset the file calibrates; absent:
+# rounded-v1 (every file written before issue 26)
+MODEL_OPTIONAL = {"stone_shape": "rounded-v1"}
+
+
+# The named stone shapes of the clumps and the calibration file of each (its contact, and for a
+# calibrated shape its parameters: [clumps.heap] stone_shape).  rounded-v1's file is the original
+# inputs/calibrated.toml, so the runs made before issue 26 keep their contact and keys.
+STONE_SHAPE_FILES = {"faceted-v1": "calibrated-faceted-v1.toml", "rounded-v1": "calibrated.toml"}
+DEFAULT_STONE_SHAPE = "faceted-v1"
+
+
+def stone_shape_preset(name: str) -> StoneShape:
+    """The named stone shape: "rounded-v1" (fixed), or a calibrated shape as its calibration
+    file records it ([clumps.heap] stone_shape, written by the heap calibration)."""
+    check_choice("stone_shape", name, tuple(STONE_SHAPE_FILES))
+    if name == "rounded-v1":
+        return StoneShape.rounded_v1()
+    path = data_path(STONE_SHAPE_FILES[name])
+    rec = read_calibrated(path).get("clumps", {}).get("heap", {}).get("stone_shape")
+    if rec is None:
+        raise FlumeInputError("stone_shape", name,
+                              f"a calibrated shape: {rel(path)} lacks [clumps.heap] stone_shape "
+                              "(flume calibrate heap-shape writes it)")
+    return _stone_shape(dict(rec))
+
+
+def resolve_stone_shape(value) -> StoneShape:
+    """A StoneShape from itself, a preset name (``STONE_SHAPE_FILES``) or a table of fields."""
+    if isinstance(value, str):
+        return stone_shape_preset(value)
+    return _stone_shape(value)
+
+
+def stone_shape_file(value) -> Path | None:
+    """The calibration file of the clumps of stone shape ``value`` (None: inputs/calibrated.toml).
+    A shape that is no preset has none: FlumeInputError (give the run its contact)."""
+    st = resolve_stone_shape(value)
+    for name, f in STONE_SHAPE_FILES.items():
+        try:
+            if stone_shape_preset(name) == st:
+                return None if f == "calibrated.toml" else data_path(f)
+        except FlumeInputError:      # a preset not calibrated yet
+            continue
+    raise FlumeInputError("stone_shape", st.name,
+                          f"a preset ({', '.join(STONE_SHAPE_FILES)}) for the default contact; "
+                          "a shape of its own needs its contact given")
 
 
 def calibration_model(path: Path | str | None = None) -> dict:
     """The file's ``[model]`` table with the defaults filled in, each value checked."""
     data = read_calibrated(path)
     sec = data.get("model", {})
-    unknown = sorted(set(sec) - set(MODEL_DEFAULTS))
+    unknown = sorted(set(sec) - set(MODEL_DEFAULTS) - set(MODEL_OPTIONAL))
     if unknown:
         raise ReadError(f"{path or CALIBRATED_PATH}: [model] has unknown keys "
-                        f"{', '.join(unknown)} (allowed: {', '.join(MODEL_DEFAULTS)})")
+                        f"{', '.join(unknown)} (allowed: {', '.join([*MODEL_DEFAULTS, *MODEL_OPTIONAL])})")
     out = {**MODEL_DEFAULTS, **sec}
+    if "stone_shape" in out:
+        check_choice("stone_shape", out["stone_shape"], tuple(STONE_SHAPE_FILES))
     check_choice("normal_law", out["normal_law"], NORMAL_LAWS)
     check_choice("rolling_model", out["rolling_model"], ROLLING_MODELS)
     check_int("spheres_per_clump", out["spheres_per_clump"], 1, 200)
@@ -72,9 +122,10 @@ def start_calibration_file(path: Path | str, model: dict) -> Path:
     """Make ``path`` a calibration of ``model`` (``MODEL_DEFAULTS``' keys): write its
     ``[model]`` table if the file is new or has none; a file calibrated for another model
     is an error (a calibration belongs to one law, rolling model and resolution)."""
-    unknown = sorted(set(model) - set(MODEL_DEFAULTS))
+    unknown = sorted(set(model) - set(MODEL_DEFAULTS) - set(MODEL_OPTIONAL))
     if unknown:
-        raise FlumeInputError("model", ",".join(unknown), f"keys among {', '.join(MODEL_DEFAULTS)}")
+        raise FlumeInputError("model", ",".join(unknown),
+                              f"keys among {', '.join([*MODEL_DEFAULTS, *MODEL_OPTIONAL])}")
     want = {**MODEL_DEFAULTS, **model}
     data = dict(read_calibrated(path))
     if "model" in data:

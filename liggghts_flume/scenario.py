@@ -17,6 +17,7 @@ from __future__ import annotations
 import dataclasses
 import numbers
 from dataclasses import dataclass, field
+from pathlib import Path
 
 from .calfile import require
 from . import calibrated as _calibrated
@@ -24,6 +25,8 @@ from .calibrated import SHAPES, calibrated_contact, read_calibrated
 from .contact import ContactModel
 from .errors import check_choice, check_int, check_positive, check_range, FlumeInputError
 from .geometry import Flume
+from .calibrated import DEFAULT_STONE_SHAPE, resolve_stone_shape, stone_shape_file
+from .rocks.shapes import StoneShape, shape_dict
 from .rocks.spec import CLUSTERS, ClusterSpec, cluster_spec
 
 
@@ -70,14 +73,24 @@ def _integer(name: str, value, lo: int, hi: int) -> int:
     return check_int(name, value, lo, hi)
 
 
-def default_contact(shape: str, path=None) -> ContactModel:
+def stone_shape_calibration(stone_shape) -> Path | None:
+    """The calibration file of a preset stone shape's clumps (None: inputs/calibrated.toml,
+    the rounded-v1 clumps' and the spheres' file): ``calibrated.stone_shape_file``."""
+    return stone_shape_file(stone_shape)
+
+
+def default_contact(shape: str, path=None, stone_shape=None) -> ContactModel:
     """The default contact of a flume run of ``shape``: the shape's drop- and heap-test
-    calibration in the calibration file (``path``; None: inputs/calibrated.toml).
+    calibration in the calibration file (``path``; None: the clumps' stone shape's file,
+    :func:`stone_shape_calibration` - inputs/calibrated-faceted-v1.toml for the default
+    clumps -, inputs/calibrated.toml for spheres and the rounded-v1 clumps).
 
     The only place a Scenario's default contact is chosen.  A file without that shape's
     ``[shape.drop]`` and ``[shape.heap]`` is an error (FlumeInputError naming the file), never
     a silent Table 6: Table 6 is chosen with ``contact=ContactModel()``."""
     check_choice("shape", shape, SHAPES)
+    if path is None and shape == "clumps":
+        path = stone_shape_calibration(DEFAULT_STONE_SHAPE if stone_shape is None else stone_shape)
     require(read_calibrated(path), shape, _calibrated.CALIBRATED_PATH if path is None else path)
     return calibrated_contact(shape, path)
 
@@ -88,7 +101,15 @@ class Scenario:
     cluster: str = "C1"                  # Table 1: C1 (53 stones, 8 kg) or C2 (99, 13 kg)
     shape: str = "clumps"                # clumps (multisphere) or spheres
     seed: int = 1                        # stones' sizes, shapes, packing and orientations
-    spheres_per_clump: int = 12          # target spheres per clump template
+    # spheres a clump template (at most); None: the calibrated resolution of the clumps' stone
+    # shape (its calibration file's [model]: 12 for rounded-v1, 24 for faceted-v1), 12 for
+    # spheres (as every run before issue 26 holds it): ``clump_spheres``
+    spheres_per_clump: int | None = None
+    # the clumps' generated shapes and packing: a rocks.shapes.StoneShape, a table of its
+    # fields or a preset name (calibrated.STONE_SHAPE_FILES; "faceted-v1" is the shape of the
+    # heap calibration, read from its file when asked for: stone_shape_spec).  Spheres ignore
+    # it; it is not in the run key of spheres nor of the rounded-v1 clumps (to_params)
+    stone_shape: StoneShape | str = DEFAULT_STONE_SHAPE
     n_stones: int | None = None          # a reduced cluster (tests): the first n of the gradation
     # None: default_contact(shape), the drop/heap calibration in inputs/calibrated.toml,
     # resolved when asked for (contact_model, to_params), so to_params() holds its values
@@ -103,32 +124,75 @@ class Scenario:
             raise FlumeInputError("contact", type(self.contact).__name__, "a ContactModel or None")
         # integers only: seed=2.0 would hash to a run of its own, the same as seed=2's
         _integer("seed", self.seed, 0, 2**31 - 1)
-        _integer("spheres_per_clump", self.spheres_per_clump, 1, 200)
+        if self.spheres_per_clump is not None:
+            _integer("spheres_per_clump", self.spheres_per_clump, 1, 200)
+        if isinstance(self.stone_shape, dict):
+            object.__setattr__(self, "stone_shape", resolve_stone_shape(self.stone_shape))
+        elif not isinstance(self.stone_shape, (str, StoneShape)):
+            raise FlumeInputError("stone_shape", self.stone_shape,
+                                  "a StoneShape, a table of its fields or a preset name")
+        elif isinstance(self.stone_shape, str):
+            check_choice("stone_shape", self.stone_shape, tuple(_calibrated.STONE_SHAPE_FILES))
         if self.n_stones is not None:
             _integer("n_stones", self.n_stones, 1, cluster_spec(self.cluster).n_stones)
         if not isinstance(self.flume, Flume):
             raise FlumeInputError("flume", type(self.flume).__name__, "a geometry.Flume")
 
     @property
+    def clump_spheres(self) -> int:
+        """``spheres_per_clump``, or the calibrated resolution of the stone shape (None)."""
+        if self.spheres_per_clump is not None:
+            return int(self.spheres_per_clump)
+        if self.shape == "spheres":
+            return 12
+        try:
+            return int(_calibrated.calibration_model(
+                stone_shape_file(self.stone_shape))["spheres_per_clump"])
+        except FlumeInputError:
+            raise FlumeInputError("spheres_per_clump", None,
+                                  "a number for a stone shape of its own (no calibration "
+                                  "names its resolution)") from None
+
+    @property
+    def stone_shape_spec(self) -> StoneShape:
+        """The StoneShape of ``stone_shape`` (a preset resolved from its calibration file)."""
+        return resolve_stone_shape(self.stone_shape)
+
+    @property
     def contact_model(self) -> ContactModel:
         """The contact this scenario runs with: ``contact``, or ``default_contact(shape)``."""
-        return self.contact if self.contact is not None else default_contact(self.shape)
+        return (self.contact if self.contact is not None
+                else default_contact(self.shape, stone_shape=self.stone_shape))
 
     def replace(self, **changes) -> "Scenario":
         """A changed copy.  A default contact (None) follows a change of shape; so does a
         contact that *is* the old shape's default (``default_contact``, e.g. written out by a
         scenario file); any other contact given stays as it is."""
-        if ("shape" in changes and "contact" not in changes and self.contact is not None
-                and self.contact.source.startswith(_calibrated.SOURCE_PREFIX)
-                and self.contact == default_contact(self.shape)):
+        if (("shape" in changes or "stone_shape" in changes) and "contact" not in changes
+                and self.contact is not None
+                and self.contact.source.startswith(_calibrated.SOURCE_PREFIX.removesuffix(".toml"))
+                and self._contact_is_default()):
             changes["contact"] = None
         return dataclasses.replace(self, **changes)
+
+    def _contact_is_default(self) -> bool:
+        try:
+            return self.contact == dataclasses.replace(self, contact=None).contact_model
+        except FlumeInputError:          # a shape of its own: it has no default contact
+            return False
 
     def to_params(self) -> dict:
         """Plain, JSON-able parameters: what the run directory's hash is made of (the contact
         resolved, so a run's key holds the values it ran with)."""
         params = dataclasses.asdict(self)
         params["contact"] = dataclasses.asdict(self.contact_model)
+        params["spheres_per_clump"] = self.clump_spheres
+        # a sphere has no shape, and the rounded-v1 clumps are the runs made before the
+        # option existed: neither key holds it, so their runs keep their keys
+        if self.shape == "spheres" or self.stone_shape_spec == StoneShape.rounded_v1():
+            del params["stone_shape"]
+        else:
+            params["stone_shape"] = shape_dict(self.stone_shape_spec)
         return params
 
     @property

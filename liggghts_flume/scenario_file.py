@@ -35,12 +35,12 @@ import numpy as np
 import pandas as pd
 import tomli_w
 
-from .calibrated import calibrated_contact
 from .contact import ContactModel
 from .errors import FlumeInputError, ReadError
 from .geometry import Flume
 from .models import MODEL_DIR, FlumeModel, PadSettings, load_model
 from .rocks.gradation import gradation_coefficients
+from .rocks.shapes import shape_dict
 from .rocks.spec import CLUSTERS, ClusterSpec
 from .scenario import RunControl, Scenario
 
@@ -72,7 +72,7 @@ SECTIONS = {
     "wall": ["offset_m", "height_m", "thickness_m", "width_m"],
     "pads": ["cells", "base_pad_length_m"],
     "cluster": ["table1", "name", *SPEC_KEYS, "sizes_csv", "sizes_m", "reduced_to", "seed"],
-    "stones": ["shape", "spheres_per_clump"],
+    "stones": ["shape", "spheres_per_clump", "stone_shape"],
     "contact": ["base", "file", "model",
                 *[f.name for f in dataclasses.fields(ContactModel)]],
     "sensor": [f.name for f in dataclasses.fields(PadSettings)],
@@ -155,15 +155,18 @@ def scenario_from_dict(doc: dict, *, where: str = "<scenario>", base_dir: Path |
         scen_kw["shape"] = stones["shape"]
     if "spheres_per_clump" in stones:
         scen_kw["spheres_per_clump"] = stones["spheres_per_clump"]
+    if "stone_shape" in stones:
+        scen_kw["stone_shape"] = stones["stone_shape"]
     ctl = {k: _number_like(v, RunControl, k) for k, v in doc.get("control", {}).items()}
     scen_kw["control"] = _build(RunControl, ctl, where, {k: ("control", k) for k in ctl})
     names = {"seed": ("cluster", "seed"), "n_stones": ("cluster", "reduced_to"),
-             "shape": ("stones", "shape"), "spheres_per_clump": ("stones", "spheres_per_clump")}
+             "shape": ("stones", "shape"), "spheres_per_clump": ("stones", "spheres_per_clump"),
+             "stone_shape": ("stones", "stone_shape")}
     scenario = _build(Scenario, scen_kw, where, names)
 
     contact_doc = dict(doc.get("contact", {}))
     model = _model(contact_doc.pop("model", "baseline"), where, base_dir)
-    contact = _contact(contact_doc, scenario.shape, where, base_dir)
+    contact = _contact(contact_doc, scenario, where, base_dir)
     scenario = model.apply(scenario.replace(contact=contact))
 
     pad_kw = dataclasses.asdict(model.pad)
@@ -295,13 +298,14 @@ def _model(name, where: str, base_dir: Path) -> FlumeModel:
         raise
 
 
-def _contact(doc: dict, shape: str, where: str, base_dir: Path) -> ContactModel:
-    """The base contact (calibrated for ``shape``, or Table 6), a file of ContactModel
-    fields, then the section's own field values."""
+def _contact(doc: dict, scenario, where: str, base_dir: Path) -> ContactModel:
+    """The base contact (calibrated for the scenario's shape - the clumps' stone shape's file -,
+    or Table 6), a file of ContactModel fields, then the section's own field values."""
     base = doc.pop("base", "calibrated")
     if base not in CONTACT_BASES:
         raise FlumeInputError(f"{where}: [contact] base", base, "one of 'calibrated', 'table6'")
-    contact = calibrated_contact(shape) if base == "calibrated" else ContactModel()
+    contact = (scenario.replace(contact=None).contact_model if base == "calibrated"
+               else ContactModel())
     changes = {}
     if "file" in doc:
         p = Path(doc.pop("file"))
@@ -362,7 +366,9 @@ def scenario_to_dict(sf: ScenarioFile | Scenario, pad: PadSettings | None = None
     if s.n_stones is not None:
         cl["reduced_to"] = s.n_stones
     cl["seed"] = s.seed
-    doc["stones"] = {"shape": s.shape, "spheres_per_clump": s.spheres_per_clump}
+    doc["stones"] = {"shape": s.shape, "spheres_per_clump": s.clump_spheres}
+    if s.shape == "clumps":       # the shape's parameters, explicit (as the contact's)
+        doc["stones"]["stone_shape"] = shape_dict(s.stone_shape_spec)
     # every contact value explicit (a later recalibration must not change a repeated run);
     # None means "the flume surface's value" and is left out (TOML has no null)
     doc["contact"] = {"base": "table6", "model": _model_ref(sf.model),
@@ -445,7 +451,10 @@ seed = 1                 # sizes, shapes, packing and orientations in the box
 
 [stones]
 shape = "clumps"         # "clumps" (multisphere) or "spheres" (one sphere per stone)
-spheres_per_clump = 12   # clump resolution
+# spheres_per_clump = 24 # clump resolution (default: the stone shape's calibrated one)
+stone_shape = "faceted-v1"  # the clumps' shapes: "faceted-v1" (heap-calibrated faceted stones)
+                         # or "rounded-v1" (the smooth stones before issue 26), or a table of
+                         # rocks/shapes.StoneShape fields
 
 [contact]
 base = "calibrated"      # "calibrated" (inputs/calibrated.toml, for the shape) or "table6"

@@ -88,7 +88,7 @@ def relative_cost(s: Scenario) -> float:
     from ..rocks.spec import cluster_spec
 
     n = s.n_stones or cluster_spec(s.cluster).n_stones
-    spheres = s.spheres_per_clump if s.shape == "clumps" else 1
+    spheres = s.clump_spheres if s.shape == "clumps" else 1
     return n ** 0.79 * spheres ** 0.37
 
 

@@ -71,6 +71,8 @@ def recalibrated_scenario(scenario: Scenario, rec: Recalibration) -> Scenario:
     changes = {"contact": calibrated_contact(scenario.shape, rec.path)}
     if scenario.shape == "clumps":
         changes["spheres_per_clump"] = int(m["spheres_per_clump"])
+        # the stones the variant was calibrated with (files before issue 26: rounded-v1)
+        changes["stone_shape"] = m.get("stone_shape", "rounded-v1")
     return scenario.replace(**changes)
 
 

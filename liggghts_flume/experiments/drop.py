@@ -60,6 +60,8 @@ from ..errors import FlumeInputError, SolverFailed, StonesLost, check_choice, ch
 from ..geometry.mesh2d import grid
 from ..geometry.meshes import join, planar_mesh, write_ascii_stl
 from ..rocks import build_cluster
+from ..calibrated import DEFAULT_STONE_SHAPE, resolve_stone_shape
+from ..rocks.shapes import StoneShape, shape_dict
 from ..runner import Profile, execute
 from ..runstore import RunRecord, RunStore
 from .template import run_experiment
@@ -88,6 +90,10 @@ class DropTest:
     seed: int = 1                         # the cluster's templates: the flume's default seed
     orientation_seed: int = 1             # the insertion seeds (orientations) of the ensemble
     spheres_per_clump: int = 12           # as the flume's default Scenario
+    # the clumps' shapes (rocks/shapes.StoneShape or a preset; None: the default clumps',
+    # calibrated.DEFAULT_STONE_SHAPE); not in the key of spheres or of rounded-v1 clumps
+    # (to_params), so the tests made before it keep their keys
+    stone_shape: StoneShape | str | None = None
     base_contact: ContactModel = field(default_factory=ContactModel)  # all but the damping
     spacing_m: float | None = None        # between neighbouring stones; None: auto_spacing_m
     clearance_m: float = 0.003            # gap under each stone's bounding sphere at the start
@@ -105,6 +111,9 @@ class DropTest:
         check_int("seed", self.seed, 0, 2**31 - 1)
         check_int("orientation_seed", self.orientation_seed, 0, 2**31 - 1)
         check_int("spheres_per_clump", self.spheres_per_clump, 1, 200)
+        if self.shape == "clumps":        # a sphere has no shape: nothing to resolve
+            object.__setattr__(self, "stone_shape", resolve_stone_shape(
+                DEFAULT_STONE_SHAPE if self.stone_shape is None else self.stone_shape))
         if not isinstance(self.base_contact, ContactModel):
             check_choice("base_contact", type(self.base_contact).__name__, ("ContactModel",))
         if self.spacing_m is not None:
@@ -154,14 +163,27 @@ class DropTest:
         return dataclasses.replace(self, **changes)
 
     def to_params(self) -> dict:
-        return dataclasses.asdict(self)
+        return shape_params(self)
+
+
+def shape_params(test) -> dict:
+    """A drop or heap test's parameters, without ``stone_shape`` for spheres and for the
+    rounded-v1 clumps (the tests made before the option existed keep their keys)."""
+    params = dataclasses.asdict(test)
+    if test.shape == "spheres" or test.stone_shape == StoneShape.rounded_v1():
+        del params["stone_shape"]
+    else:
+        params["stone_shape"] = shape_dict(test.stone_shape)
+    return params
 
 
 # --- pieces shared with the heap test --------------------------------------------------
 
-def cluster_templates(cluster: str, shape: str, seed: int, spheres_per_clump: int):
+def cluster_templates(cluster: str, shape: str, seed: int, spheres_per_clump: int,
+                      stone_shape: StoneShape | None = None):
     """The cluster's templates, largest first, exactly as a flume run builds them."""
-    c = build_cluster(cluster, shape, seed=seed, spheres_per_clump=spheres_per_clump)
+    c = build_cluster(cluster, shape, seed=seed, spheres_per_clump=spheres_per_clump,
+                      stone_shape=stone_shape if shape == "clumps" else None)
     return c, sorted(c.templates, key=lambda t: -t.mass_kg)
 
 
@@ -221,7 +243,7 @@ def write_drop_inputs(test: DropTest, run_dir: Path) -> dict:
     run_dir = Path(run_dir)
     contact = test.contact
     cluster, templates = cluster_templates(test.cluster, test.shape, test.seed,
-                                           test.spheres_per_clump)
+                                           test.spheres_per_clump, test.stone_shape)
     dt = flume_timestep(contact, templates)
     g = GRAVITY_M_S2
     v0 = math.sqrt(2.0 * g * test.drop_height_m)

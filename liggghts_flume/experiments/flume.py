@@ -77,7 +77,9 @@ def stones_for(scenario: Scenario):
         n = spec.n_stones
         extra = {"n_shapes": min(4, max(1, n // 2)), "size_classes": 1 if n < 8 else 2}
     cluster = build_cluster(spec, scenario.shape, seed=scenario.seed,
-                            spheres_per_clump=scenario.spheres_per_clump, **extra)
+                            spheres_per_clump=scenario.clump_spheres,
+                            stone_shape=scenario.stone_shape_spec if scenario.shape == "clumps"
+                            else None, **extra)
     return cluster, sorted(cluster.templates, key=lambda t: -t.mass_kg)
 
 

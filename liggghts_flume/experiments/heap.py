@@ -55,10 +55,12 @@ from ..errors import (FlumeInputError, NotMeasurable, SolverFailed, StonesLost, 
                       check_positive, check_range)
 from ..runner import Profile, execute
 from ..runstore import RunRecord, RunStore
-from ..scenario import Scenario
+from ..calibrated import DEFAULT_STONE_SHAPE, resolve_stone_shape
+from ..rocks.shapes import StoneShape
+from ..scenario import Scenario, stone_shape_calibration
 from .flume import settle_gamma, stones_for
 from .template import run_experiment
-from .drop import (X, Y, Z, bounding_radius, flume_timestep, rect, write_mesh,
+from .drop import (X, Y, Z, bounding_radius, flume_timestep, rect, shape_params, write_mesh,
                    write_templates)
 
 TABLE_5 = {"repose_deg": 26.2, "repose_sd_deg": 0.46, "n_tests": 30,
@@ -80,6 +82,10 @@ class HeapTest:
     seed: int = 1                         # the fill: insertion positions and orientations
     cluster_seed: int = 1                 # the templates: the flume's default (seed 1)
     spheres_per_clump: int = 12
+    # the clumps' shapes (rocks/shapes.StoneShape or a preset; None: the default clumps',
+    # calibrated.DEFAULT_STONE_SHAPE); not in the key of spheres or of rounded-v1 clumps
+    # (to_params), so the tests made before it keep their keys
+    stone_shape: StoneShape | str | None = None
     base_contact: ContactModel | None = None   # None: the shape's drop calibration
     hopper_width_m: float = 0.17          # paper, "Coefficient of Friction"
     hopper_height_m: float = 0.60
@@ -109,10 +115,15 @@ class HeapTest:
         check_int("seed", self.seed, 0, 2**31 - 1)
         check_int("cluster_seed", self.cluster_seed, 0, 2**31 - 1)
         check_int("spheres_per_clump", self.spheres_per_clump, 1, 200)
+        if self.shape == "clumps":        # a sphere has no shape: nothing to resolve
+            object.__setattr__(self, "stone_shape", resolve_stone_shape(
+                DEFAULT_STONE_SHAPE if self.stone_shape is None else self.stone_shape))
         if self.base_contact is None:
             # the drop-test damping only: the friction is what this test sets
+            path = (stone_shape_calibration(self.stone_shape) if self.shape == "clumps"
+                    else None)
             object.__setattr__(self, "base_contact",
-                               calibrated_contact(self.shape, parts=("drop",)))
+                               calibrated_contact(self.shape, path, parts=("drop",)))
         elif not isinstance(self.base_contact, ContactModel):
             raise FlumeInputError("base_contact", type(self.base_contact).__name__,
                                   "a ContactModel or None")
@@ -159,7 +170,7 @@ class HeapTest:
         return dataclasses.replace(self, **changes)
 
     def to_params(self) -> dict:
-        return dataclasses.asdict(self)
+        return shape_params(self)
 
 
 def _scenario_stones(test: HeapTest):
@@ -167,6 +178,7 @@ def _scenario_stones(test: HeapTest):
 
     scenario = Scenario(cluster=test.cluster, shape=test.shape, seed=test.cluster_seed,
                         spheres_per_clump=test.spheres_per_clump, n_stones=test.n_stones,
+                        stone_shape=test.stone_shape if test.shape == "clumps" else "rounded-v1",
                         contact=test.contact)
     return stones_for(scenario)
 
