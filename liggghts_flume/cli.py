@@ -62,8 +62,12 @@ def _scenario_args(p: argparse.ArgumentParser, parts=("flume", "stones", "run"))
                        help="perforated or smooth (default perforated)")
     if "stones" in parts:
         g.add_argument("--seed", type=int, default=1, help="random seed of the cluster (default 1)")
-        g.add_argument("--spheres-per-clump", type=int, default=12,
-                       help="clump resolution (default 12)")
+        g.add_argument("--spheres-per-clump", type=int, default=None,
+                       help="clump resolution (default: the stone shape's calibrated one, 24 "
+                            "for faceted-v1, 12 for rounded-v1)")
+        g.add_argument("--stone-shape", default="faceted-v1",
+                       help="the clumps' stone shape: faceted-v1 (the heap-calibrated faceted "
+                            "stones, default) or rounded-v1 (the smooth stones before issue 26)")
     if "run" not in parts:
         return
     _contact_args(g)
@@ -120,7 +124,7 @@ def _scenario(a):
                          min_time_s=min(RunControl.min_time_s, a.max_time))
     return Scenario(flume=flume, cluster=a.cluster, shape=a.shape, seed=a.seed,
                     spheres_per_clump=a.spheres_per_clump, control=control,
-                    contact=_contact_for(a, a.shape))
+                    stone_shape=a.stone_shape, contact=_contact_for(a, a.shape))
 
 
 def cmd_mesh(a) -> int:
@@ -142,9 +146,23 @@ def cmd_stones(a) -> int:
     from .rocks import build_cluster, gradation_report
     from .scenario import SHAPES
 
+    from .calibrated import resolve_stone_shape
+
     check_choice("shape", a.shape, SHAPES)
-    cluster = build_cluster(a.cluster, a.shape, seed=a.seed, spheres_per_clump=a.spheres_per_clump)
+    shape = resolve_stone_shape(a.stone_shape)
+    from .scenario import Scenario
+
+    n = Scenario(shape=a.shape, stone_shape=a.stone_shape,
+                 spheres_per_clump=a.spheres_per_clump).clump_spheres
+    cluster = build_cluster(a.cluster, a.shape, seed=a.seed, spheres_per_clump=n,
+                            stone_shape=shape if a.shape == "clumps" else None)
     print(cluster.templates_table().to_string(index=False))
+    if a.shape == "clumps":
+        from .rocks.descriptors import descriptors_table
+
+        print()
+        print(f"stone shape {a.stone_shape}: {shape.name}")
+        print(descriptors_table(cluster).to_string(index=False, float_format=lambda v: f"{v:.3f}"))
     print()
     print(gradation_report(cluster).to_string())
     return 0
@@ -205,7 +223,7 @@ def cmd_plot(a) -> int:
 
 def cmd_demo(a) -> int:
     a.cluster, a.shape, a.angle, a.offset, a.bed = "C1", "clumps", 45.0, 0.0, "perforated"
-    a.seed, a.spheres_per_clump, a.max_time = 1, 12, 4.0
+    a.seed, a.spheres_per_clump, a.max_time, a.stone_shape = 1, None, 4.0, "faceted-v1"
     a.contact, a.calibration, a.verify, a.export = "calibrated", None, False, False
     print("demo: C1 (53 stones, 8 kg), 45 deg, wall at the toe, clumps, perforated bed")
     return cmd_run(a)
@@ -359,7 +377,7 @@ def cmd_calibrate(a) -> int:
         out = out / "quick"
         path = out / "calibrated.toml"
     model = {"normal_law": a.law, "rolling_model": a.rolling_model,
-             "spheres_per_clump": a.spheres_per_clump}
+             "spheres_per_clump": a.spheres_per_clump, "stone_shape": a.stone_shape}
     if path is not None:
         calibrated.start_calibration_file(path, {k: v for k, v in model.items() if v is not None})
     elif any(v is not None for v in model.values()):
@@ -381,6 +399,21 @@ def cmd_calibrate(a) -> int:
                   f"(n = {s['simulated_cor_n']}); target 0.30 ± 0.01; paper 0.28, Eq. 19 "
                   f"{s['eq19_damping_ratio']:.3f}, limitForce off "
                   f"{s['damping_ratio_tension_mode']:.3f}")
+    elif a.test == "heap-shape":
+        if calibrated.calibration_model(path).get("stone_shape") != "faceted-v1":
+            raise FlumeInputError("--calibration", path or "inputs/calibrated.toml",
+                                  "a calibration file of the faceted-v1 stones ([model] "
+                                  "stone_shape = \"faceted-v1\", e.g. --calibration "
+                                  "inputs/calibrated-faceted-v1.toml --stone-shape faceted-v1)")
+        plan = cal.ShapeHeapPlan.quick() if a.quick else cal.ShapeHeapPlan()
+        plan = dataclasses.replace(plan, spheres_per_clump=n_clump)
+        res = cal.calibrate_shape_heap(plan, store_root=a.store, workers=a.workers, out_dir=out,
+                                       path=path)
+        s = res["shapes"]["clumps"]
+        print(f"clumps   stone shape {s['stone_shape']}, friction {s['friction']:.4f}, rolling "
+              f"friction {s['rolling_friction']:.4f} -> repose {s['simulated_repose_deg']:.2f} "
+              f"± {s['simulated_repose_sem_deg']:.2f} deg (SEM, n = {s['simulated_repose_n']}); "
+              f"target 26.2 ± 0.46")
     else:
         plan = cal.HeapPlan.quick() if a.quick else cal.HeapPlan()
         plan = dataclasses.replace(plan, shapes=shapes, spheres_per_clump=n_clump)
@@ -487,8 +520,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("calibrate", help="drop or heap test calibration (Tables 4, 5) -> "
                                          "inputs/calibrated.toml")
-    p.add_argument("test", choices=("drop", "heap"), help="drop: damping (Table 4, Fig. 10); "
-                   "heap: friction (Table 5, Fig. 12), with the drop's damping")
+    p.add_argument("test", choices=("drop", "heap", "heap-shape"),
+                   help="drop: damping (Table 4, Fig. 10); heap: friction (Table 5, Fig. 12), "
+                        "with the drop's damping; heap-shape: the clumps' angularity (faceted "
+                        "stones, vertices) at friction 0.38 without rolling friction (issue 26)")
     p.add_argument("--quick", action="store_true",
                    help="a coarse smoke test of the chain, written to OUT/quick/ (not inputs/)")
     p.add_argument("--workers", type=int, default=None,
@@ -506,6 +541,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--spheres-per-clump", type=int, default=None,
                    help="clump resolution of a new calibration file (default 12)")
     p.add_argument("--shapes", default=None, help="comma-separated: clumps,spheres (default both)")
+    p.add_argument("--stone-shape", default=None, choices=("faceted-v1", "rounded-v1"),
+                   help="the clumps' stone-shape preset of a new calibration file ([model]); "
+                        "heap-shape calibrates faceted-v1 (inputs/calibrated-faceted-v1.toml)")
     p.add_argument("--no-tension-only", action="store_true",
                    help="drop: sweep only the no-tension mode the flume uses (skips the "
                         "limitForce-off comparison curve)")

@@ -7,7 +7,9 @@ nothing, so the low layers need no import of this package).
 * ``plans``: what a sweep runs (``DropPlan``, ``HeapPlan``) and the paper's targets;
 * ``pool``: the process pool and its workers (one run -> a row of the sweep table);
 * ``fits``: the monotone fit of a sweep and where it crosses the target;
-* ``drop``, ``heap``: ``calibrate_drop`` and ``calibrate_heap`` (``flume calibrate drop|heap``).
+* ``drop``, ``heap``: ``calibrate_drop`` and ``calibrate_heap`` (``flume calibrate drop|heap``);
+* ``shape_heap``: ``calibrate_shape_heap``, the clumps' angularity on the heap test
+  (``flume calibrate heap-shape``, issue 26).
 
 Every sweep point is one run directory under ``runs/`` (``RunStore``: cached, so a re-run skips
 finished points), run in parallel (one LIGGGHTS per worker: multisphere LIGGGHTS is serial),
@@ -21,10 +23,11 @@ from .drop import calibrate_drop
 from .fits import crossing, monotone, secant
 from .heap import calibrate_heap
 from .plans import (PAPER_DAMPING_RATIO, PAPER_FRICTION, TARGET_COR, TARGET_COR_SD,
-                    TARGET_REPOSE_DEG, TARGET_REPOSE_SD_DEG, DropPlan, HeapPlan)
+                    TARGET_REPOSE_DEG, TARGET_REPOSE_SD_DEG, DropPlan, HeapPlan, ShapeHeapPlan)
+from .shape_heap import calibrate_shape_heap
 from .pool import default_workers, run_parallel
 
-__all__ = ["calibrate_drop", "calibrate_heap", "crossing", "monotone", "secant", "DropPlan",
+__all__ = ["calibrate_drop", "calibrate_heap", "calibrate_shape_heap", "ShapeHeapPlan", "crossing", "monotone", "secant", "DropPlan",
            "HeapPlan", "default_workers", "run_parallel", "PAPER_DAMPING_RATIO",
            "PAPER_FRICTION", "TARGET_COR", "TARGET_COR_SD", "TARGET_REPOSE_DEG",
            "TARGET_REPOSE_SD_DEG"]

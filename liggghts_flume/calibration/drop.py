@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import time
@@ -14,7 +15,8 @@ from postproc.calibration_figures import plot_drop_sweep
 
 from .. import __version__
 from ..calibrated import (CALIBRATED_PATH, calibrated_contact, calibration_model, read_calibrated, rel,
-                          write_calibrated)
+                          resolve_stone_shape, stone_shape_preset, write_calibrated)
+from ..rocks.shapes import StoneShape, shape_dict
 from ..constants import MAX_DAMPING_RATIO
 from ..contact import damping_ratio_from_cor
 from ..errors import FlumeInputError
@@ -57,6 +59,8 @@ def calibrate_drop(plan: DropPlan | None = None, *, store_root: Path | str = "ru
     """
     plan, out_dir, t0 = begin(plan or DropPlan, path, out_dir)
     store_root = str(store_root)
+    if "clumps" in plan.shapes:
+        plan = dataclasses.replace(plan, stone_shape=clumps_stone_shape(plan.stone_shape, path))
     # the stones drop with the heap test's friction and rolling friction where they exist (the
     # rolling friction changes a clump's rebound: 0.298 -> 0.322 at 0.64), so that the two
     # calibrations agree once drop -> heap -> drop has run (make calibrate)
@@ -132,6 +136,8 @@ def calibrate_drop(plan: DropPlan | None = None, *, store_root: Path | str = "ru
             "timestep_s": row["timestep_s"],
             "liggghts_version": version, "date": today,
         }
+        if s == "clumps" and plan.stone_shape != StoneShape.rounded_v1():
+            sec["stone_shape"] = shape_dict(plan.stone_shape)
         data.setdefault(s, {})["drop"] = sec
         summary[s] = sec
     wall = time.monotonic() - t0
@@ -147,6 +153,20 @@ def calibrate_drop(plan: DropPlan | None = None, *, store_root: Path | str = "ru
     return {"shapes": summary, "wallclock_s": wall, "runs": int(len(table)),
             "computed": int((~table["cached"]).sum()), "toml": str(toml_path),
             "figure": str(fig), "table": str(out_dir / "drop_sweep.csv")}
+
+
+def clumps_stone_shape(given, path) -> StoneShape:
+    """The stone shape a calibration of the file ``path`` runs its clumps with: ``given``, else
+    the file's [model] stone_shape preset (rounded-v1 where it names none); a calibrated preset
+    whose heap calibration has not run yet (a new file) starts from the faceted StoneShape()
+    default, which the heap calibration then replaces."""
+    if given is not None:
+        return resolve_stone_shape(given)
+    name = calibration_model(path).get("stone_shape", "rounded-v1")
+    try:
+        return stone_shape_preset(name)
+    except FlumeInputError:
+        return StoneShape()
 
 
 def targets(table4: dict | None = None, table5: dict | None = None) -> dict:

@@ -38,6 +38,9 @@ class DropPlan:
     tolerance: float = 0.005
     max_refinements: int = 3
     spheres_per_clump: int = 12            # the clump resolution calibrated
+    # the clumps' stone shape (a StoneShape or a preset; None: the file's [model] stone_shape,
+    # i.e. rounded-v1 for inputs/calibrated.toml)
+    stone_shape: object = None
 
     def __post_init__(self):
         check_int("spheres_per_clump", self.spheres_per_clump, 1, 200)
@@ -61,7 +64,8 @@ class DropPlan:
         base_contacts = base_contacts or {}
         return [DropTest(shape=s, damping_ratio=b, no_tension=m, n_orientations=self.n_orientations,
                          base_contact=base_contacts.get(s, ContactModel()),
-                         spheres_per_clump=self.spheres_per_clump)
+                         spheres_per_clump=self.spheres_per_clump,
+                         stone_shape=self.stone_shape if s == "clumps" else None)
                 for s in self.shapes for m in self.modes for b in self.damping_ratios]
 
 
@@ -113,3 +117,58 @@ class HeapPlan:
                    rolling_frictions=(0.1, 1.0), verify_seeds=(11,), tolerance_deg=10.0,
                    max_refinements=0)
 
+
+
+@dataclass(frozen=True)
+class ShapeHeapPlan:
+    """What ``calibrate_shape_heap`` runs (issue 26): the clumps' angularity (``vertices`` of
+    the faceted stone shape, rocks/shapes.StoneShape) that makes the heap stand at 26.2 deg at
+    the paper's friction with ``rolling_friction`` (0: none); if no swept angularity reaches it,
+    the rolling friction at the most angular shape, up to ``max_rolling_friction`` (the issue's
+    bound 0.1), and the shortfall of shape alone is recorded.
+
+    ``vertices`` x ``seeds`` heaps sweep the angularity (one batch); ``verify_seeds`` heaps
+    check the interpolated value (rounded: vertices are whole), refined by secant steps while
+    the mean misses the target by more than ``tolerance_deg``.
+    """
+
+    vertices: tuple[int, ...] = (8, 16, 32, 64)
+    seeds: tuple[int, ...] = (1, 2, 3)
+    base_shape: object = None                 # StoneShape: all but vertices (None: the default)
+    friction: float = PAPER_FRICTION
+    rolling_friction: float = 0.0
+    max_rolling_friction: float = 0.1
+    rolling_frictions: tuple[float, ...] = (0.05, 0.1)
+    verify_seeds: tuple[int, ...] = tuple(range(11, 27))       # 16 heaps
+    n_stones: int | None = None
+    timestep_safety: float | None = 10.0
+    target_deg: float = TARGET_REPOSE_DEG
+    tolerance_deg: float = 1.0
+    max_refinements: int = 2
+    spheres_per_clump: int = 12
+
+    def __post_init__(self):
+        from ..rocks.shapes import StoneShape
+
+        check_int("spheres_per_clump", self.spheres_per_clump, 1, 200)
+        if not self.vertices or not self.seeds or not self.verify_seeds:
+            raise FlumeInputError("vertices/seeds", (self.vertices, self.seeds),
+                                  "at least one angularity and one seed")
+        for v in self.vertices:
+            check_int("vertices", v, 8, 400)
+        check_range("friction", self.friction, 0.0, 10.0, lo_open=True)
+        check_range("rolling_friction", self.rolling_friction, 0.0, self.max_rolling_friction)
+        check_range("max_rolling_friction", self.max_rolling_friction, 0.0, 1.0)
+        for r in self.rolling_frictions:
+            check_range("rolling_frictions", r, 0.0, self.max_rolling_friction)
+        check_int("max_refinements", self.max_refinements, 0, 10)
+        if self.base_shape is None:
+            object.__setattr__(self, "base_shape", StoneShape())
+        elif not isinstance(self.base_shape, StoneShape) or self.base_shape.style != "faceted":
+            raise FlumeInputError("base_shape", self.base_shape, "a faceted StoneShape")
+
+    @classmethod
+    def quick(cls) -> "ShapeHeapPlan":
+        """A smoke test of the chain: two angularities, one heap each, one check heap."""
+        return cls(vertices=(8, 40), seeds=(1,), rolling_frictions=(0.1,), verify_seeds=(11,),
+                   tolerance_deg=10.0, max_refinements=0)
