@@ -61,7 +61,7 @@ KEYS = {
                                     "failed_sweep_heaps")},
              **{k: (STR,) for k in ("calibrated", "method")},
              **{k: (LIST,) for k in ("heaps_deg", "seeds", "sweep", "sweep_columns",
-                                     "run_dirs")}},
+                                     "run_dirs", "checks", "checks_columns")}},
 }
 REQUIRED = {"drop": ("restitution", "damping_ratio", "no_tension"),
             "heap": ("friction", "rolling_friction")}

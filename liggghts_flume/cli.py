@@ -316,7 +316,7 @@ def cmd_campaign(a) -> int:
                            ("--calibration", a.calibration is not None),
                            ("--seeds", a.seeds is not None), ("--small", a.small),
                            ("--workers", a.workers is not None), ("--scheduler", a.scheduler),
-                           ("--base", a.base)):
+                           ("--base", a.base), ("--stone-shape", a.stone_shape)):
             if used:
                 raise FlumeInputError(flag, getattr(a, flag[2:]), "not with --from-runs (the "
                                       "runs of runs.csv are read, none is made)")
@@ -330,6 +330,10 @@ def cmd_campaign(a) -> int:
         base = Scenario(contact=ContactModel())
     if a.base is not None:
         base = _campaign_base(a.base, table6=base is not None)
+    if a.stone_shape is not None:        # the clumps' stones (and their calibration)
+        from .scenario import Scenario
+
+        base = (base or Scenario()).replace(stone_shape=a.stone_shape)
     scenarios = small_grid(seeds=seeds, base=base) if a.small else paper_grid(seeds=seeds,
                                                                              base=base)
     if a.calibration is not None:
@@ -406,7 +410,15 @@ def cmd_calibrate(a) -> int:
                                   "stone_shape = \"faceted-v1\", e.g. --calibration "
                                   "inputs/calibrated-faceted-v1.toml --stone-shape faceted-v1)")
         plan = cal.ShapeHeapPlan.quick() if a.quick else cal.ShapeHeapPlan()
-        plan = dataclasses.replace(plan, spheres_per_clump=n_clump)
+        changes = {"spheres_per_clump": n_clump}
+        if a.shape_parameter:
+            changes["parameter"] = a.shape_parameter
+        if a.shape_values:
+            changes["values"] = tuple((int if a.shape_parameter == "vertices" else float)(v)
+                                      for v in a.shape_values.split(","))
+        if a.seeds_sweep:
+            changes["seeds"] = tuple(int(v) for v in a.seeds_sweep.split(","))
+        plan = dataclasses.replace(plan, **changes)
         res = cal.calibrate_shape_heap(plan, store_root=a.store, workers=a.workers, out_dir=out,
                                        path=path)
         s = res["shapes"]["clumps"]
@@ -514,6 +526,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--from-runs", default=None,
                    help="a campaign's runs.csv: read those finished runs with --model's pads "
                         "instead of running (only for a model without contact changes)")
+    p.add_argument("--stone-shape", default=None, choices=("faceted-v1", "rounded-v1"),
+                   help="the clumps' stones, each with its calibration (default faceted-v1; "
+                        "rounded-v1: the smooth stones and campaign before issue 26)")
     _contact_args(p)
     p.set_defaults(func=cmd_campaign, outputs={"store": "dir", "out": "dir"},
                    counts=("seeds", "workers"))
@@ -541,6 +556,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--spheres-per-clump", type=int, default=None,
                    help="clump resolution of a new calibration file (default 12)")
     p.add_argument("--shapes", default=None, help="comma-separated: clumps,spheres (default both)")
+    p.add_argument("--shape-parameter", default=None, choices=("irregularity", "vertices"),
+                   help="heap-shape: the faceted stones' parameter swept (default irregularity)")
+    p.add_argument("--shape-values", default=None,
+                   help="heap-shape: comma-separated values of --shape-parameter to sweep")
+    p.add_argument("--seeds-sweep", default=None,
+                   help="heap-shape: comma-separated fill seeds of the sweep's heaps")
     p.add_argument("--stone-shape", default=None, choices=("faceted-v1", "rounded-v1"),
                    help="the clumps' stone-shape preset of a new calibration file ([model]); "
                         "heap-shape calibrates faceted-v1 (inputs/calibrated-faceted-v1.toml)")

@@ -179,7 +179,7 @@ def test_without_the_file_a_flume_run_is_an_error_and_table_6_a_choice(tmp_path,
     # issue 13: an absent calibration no longer falls back to Table 6 silently
     monkeypatch.setattr(calibrated, "CALIBRATED_PATH", tmp_path / "absent.toml")
     with pytest.raises(FlumeInputError, match=r"absent.toml: no calibration of clumps"):
-        Scenario().contact_model
+        Scenario(stone_shape="rounded-v1").contact_model      # the clumps of calibrated.toml
     table6 = Scenario(contact=ContactModel())
     assert table6.contact == ContactModel()
     assert table6.replace(shape="spheres").contact == ContactModel()   # a choice, kept
@@ -190,11 +190,11 @@ def test_a_malformed_calibrated_file_is_a_clear_error(tmp_path, monkeypatch):
     path.write_text("[clumps.drop]\nrestitution = 0.3\n")
     monkeypatch.setattr(calibrated, "CALIBRATED_PATH", path)
     with pytest.raises(ReadError, match="damping_ratio"):
-        Scenario().contact_model
+        Scenario(stone_shape="rounded-v1").contact_model
 
 
 def test_the_heap_test_takes_only_the_drop_damping(calibrated_file):
-    heap = HeapTest(shape="clumps", friction=0.3)
+    heap = HeapTest(shape="clumps", friction=0.3, stone_shape="rounded-v1")
     assert heap.base_contact.restitution == 0.123456
     assert heap.base_contact.friction == ContactModel().friction      # not the heap's own
     assert heap.contact.friction == 0.3
@@ -202,12 +202,16 @@ def test_the_heap_test_takes_only_the_drop_damping(calibrated_file):
 
 def test_the_committed_calibration_is_what_flume_runs_use():
     data = calibrated.read_calibrated()
-    for shape in ("clumps", "spheres"):        # the file is committed: both sections exist
-        assert {"drop", "heap"} <= set(data.get(shape, {})), shape
-        c = Scenario(shape=shape).contact_model
-        assert c.restitution == data[shape]["drop"]["restitution"]
-        assert c.friction == data[shape]["heap"]["friction"]
-        assert c.rolling_friction == data[shape]["heap"]["rolling_friction"]
+    faceted = calibrated.read_calibrated(calibrated.data_path("calibrated-faceted-v1.toml"))
+    # the files are committed: both sections exist; the default clumps (faceted-v1) read
+    # theirs, the rounded-v1 clumps and the spheres inputs/calibrated.toml
+    for shape, stones, d in (("clumps", "faceted-v1", faceted), ("clumps", "rounded-v1", data),
+                             ("spheres", "faceted-v1", data)):
+        assert {"drop", "heap"} <= set(d.get(shape, {})), shape
+        c = Scenario(shape=shape, stone_shape=stones).contact_model
+        assert c.restitution == d[shape]["drop"]["restitution"]
+        assert c.friction == d[shape]["heap"]["friction"]
+        assert c.rolling_friction == d[shape]["heap"]["rolling_friction"]
 
 
 def test_write_and_read_round_trip(tmp_path):
@@ -284,7 +288,8 @@ def test_the_default_contact_is_chosen_in_one_function_not_on_construction(calib
     calls = []
     real = scenario_mod.default_contact
     monkeypatch.setattr(scenario_mod, "default_contact",
-                        lambda shape, path=None: calls.append(shape) or real(shape, path))
+                        lambda shape, path=None, **kw: calls.append(shape) or real(shape, path,
+                                                                                    **kw))
     s = Scenario(shape="spheres")
     assert s.contact is None and calls == []                 # construction reads no file
     assert s.contact_model.rolling_friction == 0.0765 and calls == ["spheres"]

@@ -121,3 +121,53 @@ def test_the_descriptors_table_has_one_row_per_shape():
     assert (t["spheres"] <= 12).all() and (t["wadell_sphericity"] < 1).all()
     assert {"b_over_a", "c_over_b", "zingg_class", "edge_angularity_deg", "shape_error",
             "bumpiness"} <= set(t.columns)
+
+
+def test_the_faceted_preset_is_the_shape_its_calibration_file_records():
+    """The default clumps' stones are what the heap calibration wrote, read from the file (one
+    home: inputs/calibrated-faceted-v1.toml [clumps.heap] stone_shape), at its resolution."""
+    from liggghts_flume.calibrated import (calibration_model, data_path, read_calibrated,
+                                           stone_shape_file, stone_shape_preset)
+    from liggghts_flume.scenario import Scenario
+
+    path = data_path("calibrated-faceted-v1.toml")
+    rec = read_calibrated(path)["clumps"]["heap"]
+    assert stone_shape_preset("faceted-v1") == stone_shape(dict(rec["stone_shape"]))
+    assert rec["calibrated"] in ("stone_shape.vertices", "rolling_friction")
+    assert rec["friction"] == 0.38 and rec["rolling_friction"] <= 0.1
+    assert stone_shape_file("faceted-v1") == path
+    assert stone_shape_file("rounded-v1") is None
+    s = Scenario()
+    assert s.stone_shape_spec == stone_shape_preset("faceted-v1")
+    assert s.clump_spheres == calibration_model(path)["spheres_per_clump"] == 24
+    assert s.contact_model.source.startswith("inputs/calibrated-faceted-v1.toml [clumps]")
+    assert Scenario(stone_shape="rounded-v1").clump_spheres == 12
+    assert Scenario(stone_shape="rounded-v1").contact_model.source.startswith(
+        "inputs/calibrated.toml [clumps]")
+    with pytest.raises(FlumeInputError, match="stone_shape"):
+        Scenario(stone_shape="angular")
+    with pytest.raises(FlumeInputError, match="spheres_per_clump"):     # no calibration of it
+        Scenario(stone_shape={"vertices": 30}).clump_spheres
+
+
+def test_a_shape_heap_plan_checks_its_values():
+    from liggghts_flume.calibration import ShapeHeapPlan
+
+    assert ShapeHeapPlan().rolling_friction == 0.0 and len(ShapeHeapPlan().verify_seeds) >= 16
+    with pytest.raises(FlumeInputError, match="vertices"):
+        ShapeHeapPlan(parameter="vertices", values=(4, 16))
+    with pytest.raises(FlumeInputError, match="irregularity"):
+        ShapeHeapPlan(values=(0.0, 0.6))
+    with pytest.raises(FlumeInputError, match="parameter"):
+        ShapeHeapPlan(parameter="colour")
+    with pytest.raises(FlumeInputError, match="rolling_friction"):
+        ShapeHeapPlan(rolling_friction=0.3)          # the issue's bound: at most 0.1
+    with pytest.raises(FlumeInputError, match="base_shape"):
+        ShapeHeapPlan(base_shape=StoneShape.rounded_v1())
+
+
+def test_heap_shape_calibration_refuses_a_file_of_other_stones(tmp_path, capsys):
+    from liggghts_flume.cli import main
+
+    assert main(["calibrate", "heap-shape", "--calibration", str(tmp_path / "c.toml")]) == 2
+    assert "faceted-v1" in capsys.readouterr().err

@@ -119,56 +119,71 @@ class HeapPlan:
 
 
 
+# what the shape calibration may sweep: (increasing angle with the value?, its bounds, its
+# rounding); "vertices" is swept in log, "irregularity" linearly
+SHAPE_PARAMETERS = {"vertices": (False, (8, 400), 0), "irregularity": (True, (0.0, 0.4), 3)}
+
+
 @dataclass(frozen=True)
 class ShapeHeapPlan:
-    """What ``calibrate_shape_heap`` runs (issue 26): the clumps' angularity (``vertices`` of
-    the faceted stone shape, rocks/shapes.StoneShape) that makes the heap stand at 26.2 deg at
-    the paper's friction with ``rolling_friction`` (0: none); if no swept angularity reaches it,
-    the rolling friction at the most angular shape, up to ``max_rolling_friction`` (the issue's
-    bound 0.1), and the shortfall of shape alone is recorded.
+    """What ``calibrate_shape_heap`` runs (issue 26): the faceted stones' shape parameter
+    (``parameter``: "irregularity", the amplitude of the bumps and hollows, default; or
+    "vertices", the angularity) that makes the heap stand at 26.2 deg at the paper's friction
+    with ``rolling_friction`` (0: none), the other shape parameters those of ``base_shape``; if
+    no swept value reaches it, the rolling friction at the best one, up to
+    ``max_rolling_friction`` (the issue's bound 0.1), and the shortfall of shape alone is
+    recorded.
 
-    ``vertices`` x ``seeds`` heaps sweep the angularity (one batch); ``verify_seeds`` heaps
-    check the interpolated value (rounded: vertices are whole), refined by secant steps while
-    the mean misses the target by more than ``tolerance_deg``.
+    ``values`` x ``seeds`` heaps sweep the parameter (one batch); ``verify_seeds`` heaps check
+    the interpolated value (rounded: vertices are whole, irregularity to 0.001), refined by
+    secant steps while the mean misses the target by more than ``tolerance_deg``.
     """
 
-    vertices: tuple[int, ...] = (8, 16, 32, 64)
-    seeds: tuple[int, ...] = (1, 2, 3)
-    base_shape: object = None                 # StoneShape: all but vertices (None: the default)
+    parameter: str = "irregularity"
+    values: tuple = (0.0, 0.2, 0.35)
+    seeds: tuple[int, ...] = (11, 12, 13, 14)
+    base_shape: object = None                 # StoneShape: all but the parameter (None: below)
     friction: float = PAPER_FRICTION
     rolling_friction: float = 0.0
     max_rolling_friction: float = 0.1
     rolling_frictions: tuple[float, ...] = (0.05, 0.1)
+    rolling_seeds: tuple[int, ...] = (11, 12, 13, 14)           # the rolling sweep's heaps
     verify_seeds: tuple[int, ...] = tuple(range(11, 27))       # 16 heaps
     n_stones: int | None = None
     timestep_safety: float | None = 10.0
     target_deg: float = TARGET_REPOSE_DEG
     tolerance_deg: float = 1.0
     max_refinements: int = 2
-    spheres_per_clump: int = 12
+    spheres_per_clump: int = 24
 
     def __post_init__(self):
         from ..rocks.shapes import StoneShape
 
         check_int("spheres_per_clump", self.spheres_per_clump, 1, 200)
-        if not self.vertices or not self.seeds or not self.verify_seeds:
-            raise FlumeInputError("vertices/seeds", (self.vertices, self.seeds),
-                                  "at least one angularity and one seed")
-        for v in self.vertices:
-            check_int("vertices", v, 8, 400)
+        check_choice("parameter", self.parameter, tuple(SHAPE_PARAMETERS))
+        if not self.values or not self.seeds or not self.verify_seeds:
+            raise FlumeInputError("values/seeds", (self.values, self.seeds),
+                                  "at least one value and one seed")
+        _, (lo, hi), _ = SHAPE_PARAMETERS[self.parameter]
+        for v in self.values:
+            if self.parameter == "vertices":
+                check_int("vertices", v, lo, hi)
+            else:
+                check_range(self.parameter, v, lo, hi)
         check_range("friction", self.friction, 0.0, 10.0, lo_open=True)
-        check_range("rolling_friction", self.rolling_friction, 0.0, self.max_rolling_friction)
         check_range("max_rolling_friction", self.max_rolling_friction, 0.0, 1.0)
+        check_range("rolling_friction", self.rolling_friction, 0.0, self.max_rolling_friction)
         for r in self.rolling_frictions:
             check_range("rolling_frictions", r, 0.0, self.max_rolling_friction)
         check_int("max_refinements", self.max_refinements, 0, 10)
         if self.base_shape is None:
-            object.__setattr__(self, "base_shape", StoneShape())
+            # the angular faceted stones of the first sweep (issue 26 note): 10 hull points
+            object.__setattr__(self, "base_shape", StoneShape(vertices=10))
         elif not isinstance(self.base_shape, StoneShape) or self.base_shape.style != "faceted":
             raise FlumeInputError("base_shape", self.base_shape, "a faceted StoneShape")
 
     @classmethod
     def quick(cls) -> "ShapeHeapPlan":
-        """A smoke test of the chain: two angularities, one heap each, one check heap."""
-        return cls(vertices=(8, 40), seeds=(1,), rolling_frictions=(0.1,), verify_seeds=(11,),
+        """A smoke test of the chain: two values, one heap each, one check heap."""
+        return cls(values=(0.0, 0.35), seeds=(1,), rolling_frictions=(0.1,), verify_seeds=(11,),
                    tolerance_deg=10.0, max_refinements=0)

@@ -2,10 +2,11 @@
 stand at Table 5's 26.2 deg at the paper's friction 0.38 without a rolling stand-in.
 
 The paper's PFC3D clumps stood at 26 deg on friction 0.38 alone: their shape did the work.  Here
-the faceted stone shape's ``vertices`` (rocks/shapes.StoneShape: fewer hull points, more
-angular stones) is swept at friction 0.38 and rolling friction 0; the crossing of the sweep's
-monotone fit (in log vertices) with 26.2 deg is rounded to whole vertices and checked with 16
-heaps, refined by secant steps.  If no swept angularity stands at 26.2 deg, the rolling friction
+one shape parameter of the faceted stones (rocks/shapes.StoneShape: ``irregularity``, the
+amplitude of their bumps and hollows, by default; or ``vertices``, fewer hull points for more
+angular stones, swept in log) is swept at friction 0.38 and rolling friction 0; the crossing of
+the sweep's monotone fit with 26.2 deg is rounded (whole vertices, irregularity to 0.001) and
+checked with 16 heaps, refined by secant steps.  If no swept angularity stands at 26.2 deg, the rolling friction
 is calibrated on top at the most angular shape, at most ``max_rolling_friction`` (0.1), and
 the shortfall of shape alone is written down.  The result goes to ``[clumps.heap]`` of the
 calibration file, with the shape itself (``stone_shape``: the preset "faceted-v1" reads it).
@@ -29,7 +30,7 @@ from ..rocks.shapes import shape_dict
 from ..runner import liggghts_version
 from .drop import begin, meta, targets
 from .fits import crossing, monotone, secant
-from .plans import PAPER_FRICTION, ShapeHeapPlan
+from .plans import PAPER_FRICTION, SHAPE_PARAMETERS, ShapeHeapPlan
 from .pool import heap_point, run_parallel
 
 METHOD = ("postproc/repose.py: line from the heap's top to its toe on the ring envelope of the "
@@ -58,8 +59,14 @@ def calibrate_shape_heap(plan: ShapeHeapPlan | None = None, *, store_root: Path 
                     rolling_friction=plan.rolling_friction, stone_shape=plan.base_shape)
     frames = []
 
-    def test_at(v: int, rolling: float, seed: int) -> HeapTest:
-        return base.replace(stone_shape=plan.base_shape.replace(vertices=int(v)),
+    par = plan.parameter
+    increasing, (lo, hi), digits = SHAPE_PARAMETERS[par]
+    fwd = math.log if par == "vertices" else (lambda v: float(v))
+    back = ((lambda x: int(round(math.exp(x)))) if par == "vertices"
+            else (lambda x: round(float(x), digits)))
+
+    def test_at(v, rolling: float, seed: int) -> HeapTest:
+        return base.replace(stone_shape=plan.base_shape.replace(**{par: v}),
                             rolling_friction=float(rolling), seed=int(seed))
 
     def run(jobs, desc, stage):
@@ -67,44 +74,46 @@ def calibrate_shape_heap(plan: ShapeHeapPlan | None = None, *, store_root: Path 
         rows = run_parallel(heap_point, [(t, store_root) for t in tests], workers=workers,
                             desc=desc)
         for r, t in zip(rows, tests):
-            r.update(stage=stage, vertices=t.stone_shape.vertices)
+            r.update(stage=stage, **{par: getattr(t.stone_shape, par)})
         frames.append(pd.DataFrame(rows))
         return pd.concat(frames, ignore_index=True)
 
-    # 1. the angularity sweep at the plan's rolling friction (0)
-    table = run([(v, plan.rolling_friction, s) for v in plan.vertices for s in plan.seeds],
-                "heap shape sweep", "shape sweep")
-    sw = table[table["stage"] == "shape sweep"].groupby("vertices")["repose_deg"].agg(
+    # 1. the shape sweep at the plan's rolling friction (0)
+    table = run([(v, plan.rolling_friction, s) for v in plan.values for s in plan.seeds],
+                f"heap {par} sweep", "shape sweep")
+    sw = table[table["stage"] == "shape sweep"].groupby(par)["repose_deg"].agg(
         ["mean", "count"])
-    pts = [(math.log(v), float(r["mean"]), float(r["count"])) for v, r in sw.iterrows()
+    pts = [(fwd(v), float(r["mean"]), float(r["count"])) for v, r in sw.iterrows()
            if r["count"] > 0]
     xs, ys, ws = zip(*pts)
-    x = crossing(xs, ys, target, increasing=False, weights=ws)
-    var, rolling = "vertices", plan.rolling_friction
+    x = crossing(xs, ys, target, increasing=increasing, weights=ws)
+    var, rolling = par, plan.rolling_friction
     shortfall = math.nan
+    rpts = []
     if math.isfinite(x):
-        v_star = int(round(math.exp(x)))
-        v_star = min(max(v_star, min(plan.vertices)), max(plan.vertices))
+        v_star = back(x)
     else:
-        # shape alone does not reach the target (or overshoots everywhere): the most angular
-        # shape that stands highest, with rolling friction on top (at most the bound)
-        fit = monotone(ys, increasing=False, weights=ws)
+        # shape alone does not reach the target: the value whose fit stands highest, with
+        # rolling friction on top (at most the bound)
+        fit = monotone(ys, increasing=increasing, weights=ws)
         best = int(np.argmax(fit))
-        v_star = int(round(math.exp(xs[best])))
+        v_star = back(xs[best])
         shortfall = float(target - fit[best])
         if shortfall > 0:
             var = "rolling_friction"
-            table = run([(v_star, r, s) for r in plan.rolling_frictions for s in plan.seeds],
+            table = run([(v_star, r, s) for r in plan.rolling_frictions
+                         for s in plan.rolling_seeds],
                         "heap rolling sweep", "rolling sweep")
             rs = table[table["stage"] == "rolling sweep"].groupby("rolling_friction")[
                 "repose_deg"].agg(["mean", "count"])
             rpts = [(plan.rolling_friction, float(fit[best]), float(sum(ws)))] + [
                 (float(r), float(m["mean"]), float(m["count"])) for r, m in rs.iterrows()]
-            rx = crossing(*zip(*rpts), target, increasing=True)
+            rxs, rys, rws = zip(*rpts)
+            rx = crossing(rxs, rys, target, increasing=True, weights=rws)
             rolling = float(rx) if math.isfinite(rx) else plan.max_rolling_friction
 
     # 2. check with verify_seeds heaps; secant steps on the chosen variable
-    points = list(zip(xs, ys, ws)) if var == "vertices" else None
+    points = list(zip(xs, ys, ws))
     checks = []
     for it in range(plan.max_refinements + 1):
         stage = f"check {it + 1}"
@@ -112,15 +121,15 @@ def calibrate_shape_heap(plan: ShapeHeapPlan | None = None, *, store_root: Path 
                     stage)
         rows = table[table["stage"] == stage]
         mean = float(rows["repose_deg"].mean())
-        checks.append({"stage": stage, "vertices": v_star, "rolling_friction": rolling,
+        checks.append({"stage": stage, par: v_star, "rolling_friction": rolling,
                        "mean": mean, "n": int(rows["repose_deg"].notna().sum())})
         if abs(mean - target) <= plan.tolerance_deg or it == plan.max_refinements:
             break
         try:
-            if var == "vertices":
-                points.append((math.log(v_star), mean, float(checks[-1]["n"])))
-                nxt = int(round(math.exp(secant(points, target, increasing=False,
-                                                lo=math.log(8), hi=math.log(400)))))
+            if var == par:
+                points.append((fwd(v_star), mean, float(checks[-1]["n"])))
+                nxt = back(secant(points, target, increasing=increasing, lo=fwd(lo),
+                                  hi=fwd(hi)))
                 if nxt == v_star:
                     break
                 v_star = nxt
@@ -136,7 +145,7 @@ def calibrate_shape_heap(plan: ShapeHeapPlan | None = None, *, store_root: Path 
     rows = table[table["stage"] == final["stage"]]
     table.drop(columns=["cached"]).to_csv(out_dir / "heap_shape_sweep.csv", index=False)
 
-    shape = plan.base_shape.replace(vertices=int(final["vertices"]))
+    shape = plan.base_shape.replace(**{par: final[par]})
     ang = rows["repose_deg"].to_numpy(dtype=float)
     ok = ang[np.isfinite(ang)]
     today = date.today().isoformat()
@@ -144,7 +153,7 @@ def calibrate_shape_heap(plan: ShapeHeapPlan | None = None, *, store_root: Path 
     sec = {
         "friction": plan.friction,
         "rolling_friction": float(final["rolling_friction"]),
-        "calibrated": "stone_shape.vertices" if var == "vertices" else "rolling_friction",
+        "calibrated": f"stone_shape.{par}" if var == par else "rolling_friction",
         "bracketed": bool(math.isfinite(x)) or var == "rolling_friction",
         "stone_shape": shape_dict(shape),
         "simulated_repose_deg": float(ok.mean()),
@@ -160,8 +169,10 @@ def calibrate_shape_heap(plan: ShapeHeapPlan | None = None, *, store_root: Path 
         "paper_friction": PAPER_FRICTION,
         "restitution": float(rows["restitution_input"].dropna().iloc[0]),
         "timestep_safety": plan.timestep_safety,
-        "sweep": [[int(round(math.exp(p[0]))), float(p[1]), float(p[2])] for p in sorted(pts)],
-        "sweep_columns": ["vertices", "mean_repose_deg", "heaps"],
+        "sweep": [[back(p[0]), float(p[1]), float(p[2])] for p in sorted(pts)],
+        "sweep_columns": [par, "mean_repose_deg", "heaps"],
+        "checks": [[c[par], c["rolling_friction"], c["mean"], float(c["n"])] for c in checks],
+        "checks_columns": [par, "rolling_friction", "mean_repose_deg", "heaps"],
         "all_at_rest": bool(rows["at_rest"].all()),
         "failed_heaps": int(rows["failed"].notna().sum()) if "failed" in rows else 0,
         "failed_sweep_heaps": int(table["failed"].notna().sum()) if "failed" in table else 0,
@@ -172,14 +183,13 @@ def calibrate_shape_heap(plan: ShapeHeapPlan | None = None, *, store_root: Path 
     }
     if var == "rolling_friction":
         sec["shape_shortfall_deg"] = shortfall
-        sec["note"] = (f"shape alone (vertices {min(plan.vertices)}-{max(plan.vertices)}, "
+        sec["note"] = (f"shape alone ({par} {min(plan.values)}-{max(plan.values)}, "
                        f"rolling friction {plan.rolling_friction:g}) stands {shortfall:.2f} deg "
                        f"below {target:g} deg at its most angular; the rolling friction is "
                        f"calibrated on top, at most {plan.max_rolling_friction:g}")
     else:
         sec["note"] = (f"shape alone: rolling friction {plan.rolling_friction:g} at the "
-                       f"paper's friction {plan.friction:g}; the angularity (vertices) is "
-                       "calibrated")
+                       f"paper's friction {plan.friction:g}; the stones' {par} is calibrated")
     data = dict(read_calibrated(path))
     data.setdefault("clumps", {})["heap"] = sec
     wall = time.monotonic() - t0
