@@ -9,7 +9,7 @@ STAMP   := $(VENV)/.installed
 SUDO    := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 APT     := DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get
 
-.PHONY: screen false-inclusion recalibrate install system-deps demo worked-example test test-package test-diagnosis test-slow meshes calibrate bench bench-campaign campaign campaign-small campaign-extended diagnose diagnose-rerun diagnose-round1 diagnose-small clean distclean
+.PHONY: calibrate-clumps campaign-rounded screen false-inclusion recalibrate install system-deps demo worked-example test test-package test-diagnosis test-slow meshes calibrate bench bench-campaign campaign campaign-small campaign-extended diagnose diagnose-rerun diagnose-round1 diagnose-small clean distclean
 
 ## system-deps: LIGGGHTS (Debian's liggghts) and the GL/EGL libraries off-screen pyvista needs;
 ##              liggghts recommends paraview, whose pvpython renders need xvfb: it comes with
@@ -104,14 +104,29 @@ diagnose-small: install
 ## calibrate: drop tests (Table 4), heap tests (Table 5), drop tests again with the heap's
 ##            friction (they interact) -> inputs/calibrated.toml + figures (about 30 min on 2 cores)
 calibrate: install
-	$(FLUME) calibrate drop
-	$(FLUME) calibrate heap
-	$(FLUME) calibrate drop
+	$(FLUME) calibrate drop --shapes spheres
+	$(FLUME) calibrate heap --shapes spheres
+	$(FLUME) calibrate drop --shapes spheres
+	$(MAKE) calibrate-clumps
+
+## calibrate-clumps: the default clumps (faceted-v1 stones, 24 spheres): drop tests, the heap on
+##                   shape (angularity at friction 0.38, no rolling friction), drop tests again
+##                   -> inputs/calibrated-faceted-v1.toml (about 35 min on 2 cores)
+FACETED := --calibration inputs/calibrated-faceted-v1.toml --stone-shape faceted-v1 --spheres-per-clump 24
+calibrate-clumps: install
+	$(FLUME) calibrate drop $(FACETED) --shapes clumps --no-tension-only --out results/calibration/faceted-v1
+	$(FLUME) calibrate heap-shape $(FACETED) --out results/calibration/faceted-v1
+	$(FLUME) calibrate drop $(FACETED) --shapes clumps --no-tension-only --out results/calibration/faceted-v1
 
 ## campaign: the paper's 144 runs (2 clusters x 3 angles x 4 offsets x 2 shapes x 3 seeds), resumable
 ##           -> results/campaign/{runs,summary}.csv, metrics.json, figures (44 min on 2 cores, measured 2026-12-21)
 campaign: install
 	$(FLUME) campaign --out results/campaign
+
+## campaign-rounded: the same grid with the clumps before issue 26 (rounded-v1 stones, 12 spheres,
+##                   rolling friction 0.61) -> results/campaign-rounded-v1/
+campaign-rounded: install
+	$(FLUME) campaign --stone-shape rounded-v1 --out results/campaign-rounded-v1
 
 ## campaign-extended: the same grid with the adopted model (inputs/models/extended-v2.toml)
 campaign-extended: install

@@ -55,7 +55,11 @@ RUN_CAUSE_COLUMNS = ("friction", "wall_friction", "restitution", "wall_restituti
 # that differs from its shape's baseline in one of them is that choice's variant, whatever its
 # re-calibrated contact inputs are.  Value for runs written before the column existed.
 MODEL_COLUMNS = {"normal_law": "hooke", "rolling_model": "epsd2", "spheres_per_clump": 12,
-                 "stiffness_mapping": "pfc_deformability"}
+                 "stiffness_mapping": "pfc_deformability", "stone_shape": "rounded-v1"}
+# a model choice that comes with others: a run whose differing model columns are the head and
+# some of its members is a variant of the head alone (issue 26: the faceted-v1 stones were
+# calibrated at 24 spheres a clump, so they differ in both)
+MODEL_GROUPS = {"stone_shape": ("spheres_per_clump",)}
 RUN_CAUSE_DEFAULTS = {f"{srf}_modulus_ratio": 1.0 for srf in SURFACES}
 # a column that, where a table lacks it, equals another: tables written before every surface
 # was a material of its own had one material for the chute, its walls, box and frame (the
@@ -104,8 +108,29 @@ def run_identity(result) -> dict:
             "rolling_model": pc.get("rolling_model", MODEL_COLUMNS["rolling_model"]),
             "spheres_per_clump": int(p.get("spheres_per_clump", 12)),
             "stiffness_mapping": pc.get("stiffness_mapping", MODEL_COLUMNS["stiffness_mapping"]),
+            "stone_shape": stone_shape_label(p),
             "timestep_safety": m.get("timestep_safety"),
             "n_stones": m.get("n_stones_inserted"), "n_stones_lost": m.get("n_stones_lost")}
+
+
+def stone_shape_label(params: dict) -> str:
+    """A run's stone shape as a features value: "rounded-v1" where its key holds none (spheres,
+    and every clump run before issue 26), the preset's name where it is one, else its fields."""
+    rec = params.get("stone_shape")
+    if not rec or params.get("shape") == "spheres":
+        return MODEL_COLUMNS["stone_shape"]
+    from ..calibrated import STONE_SHAPE_FILES, stone_shape_preset
+    from ..errors import FlumeInputError
+    from ..rocks.shapes import stone_shape
+
+    got = stone_shape(dict(rec))
+    for name in STONE_SHAPE_FILES:
+        try:
+            if stone_shape_preset(name) == got:
+                return name
+        except FlumeInputError:
+            continue
+    return "faceted(" + ",".join(f"{k}={v}" for k, v in sorted(rec.items())) + ")"
 
 
 def _surface_identity(c: dict, pc: dict, wall_mu, wall_e) -> dict:

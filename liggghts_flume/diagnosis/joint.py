@@ -137,6 +137,9 @@ def split_runs(features: pd.DataFrame) -> tuple[pd.DataFrame, dict]:
         for key, row in r.iterrows():
             # a re-calibrated model choice: its contact inputs differ too, by calibration
             mdiff = [c for c in F.MODEL_COLUMNS if node(row[c]) != model_mode[c]]
+            for head, members in F.MODEL_GROUPS.items():
+                if head in mdiff and set(mdiff) <= {head, *members}:
+                    mdiff = [head]
             if len(mdiff) == 1:
                 c = mdiff[0]
                 variants.setdefault((shape, c, model_mode[c], node(row[c])), []).append(key)
@@ -237,11 +240,12 @@ RUN_AXIS_CAUSE = {"wall_friction": "friction", "wall_restitution": "restitution"
                   **{f"{srf}_modulus_ratio": f"{srf}_stiffness" for srf in SURFACES},
                   "normal_law": "contact_law", "rolling_model": "rolling_model",
                   "spheres_per_clump": "clump_resolution",
-                  "stiffness_mapping": "stiffness_mapping"}
+                  "stiffness_mapping": "stiffness_mapping", "stone_shape": "stone_shape"}
 CAUSE_COLUMN = {v: k for k, v in RUN_AXIS_CAUSE.items()}
 # run causes whose values are choices (each with its own calibration): the fits try their
 # values with runs, never a value between two
-DISCRETE_RUN_CAUSES = ("contact_law", "rolling_model", "clump_resolution", "stiffness_mapping")
+DISCRETE_RUN_CAUSES = ("contact_law", "rolling_model", "clump_resolution", "stiffness_mapping",
+                       "stone_shape")
 
 
 # --- models --------------------------------------------------------------------------

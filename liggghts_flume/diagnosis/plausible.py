@@ -178,6 +178,9 @@ PLAUSIBLE: dict[str, Plausible] = {
                                ("ai2011",)),
     "clump_resolution": Plausible(None, None, "a modelling choice: spheres per clump", ()),
     "stiffness_mapping": Plausible(None, None, "a modelling choice", ()),
+    "stone_shape": Plausible(None, None, "a modelling choice: the clumps' generated stones "
+                             "(rounded-v1, or the heap-calibrated faceted-v1), each at its own "
+                             "calibration", ()),
 }
 
 INSTRUMENT_CAUSES = frozenset({"sensor_scan_rate", "sensor_window", "sensor_response_time",

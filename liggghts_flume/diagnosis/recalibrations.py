@@ -44,6 +44,10 @@ RECALIBRATIONS = (
                   (("rolling_model", "cdt"),), ("clumps",)),
     Recalibration("clump_resolution", 48, "inputs/calibrated-clumps48.toml",
                   (("spheres_per_clump", 48),), ("clumps",)),
+    # issue 26: the faceted stones, their angularity calibrated on the heap without rolling
+    # friction (flume calibrate heap-shape); the default clumps since then
+    Recalibration("stone_shape", "faceted-v1", "inputs/calibrated-faceted-v1.toml",
+                  (("stone_shape", "faceted-v1"), ("spheres_per_clump", 24)), ("clumps",)),
 )
 
 
