@@ -68,10 +68,14 @@ def test_faceted_axis_ratios_stay_in_their_ranges():
 
 
 def test_the_rounded_v1_stones_are_the_stones_before_issue_26():
-    """The mesh hashes of seed 1 as the generator of 2026-12-21 made them (main at ac41202)."""
-    keys = ['b4b7b0fe317c4330', '250041da1445ca2b', '174b763e0fddad1f', 'cceded832df74f01']
-    assert [s.key for s in generate_shapes(4, 1)] == keys
-    assert [s.key for s in generate_shapes(4, 1, "rounded-v1")] == keys
+    """Seed 1's stones as the generator of 2026-12-21 made them (main at ac41202): their
+    principal extents (the mesh hashes, b4b7b0fe..., also matched on this machine, but their
+    last bits follow the CPU's LAPACK path, see templates.principal_frame_inertia)."""
+    extents = [[1.473242909, 0.977299776, 0.702258073], [1.282216219, 1.044593592, 0.74583677],
+               [1.380745688, 1.050734012, 0.684459489], [1.446875784, 1.19205288, 0.583230416]]
+    for shapes in (generate_shapes(4, 1), generate_shapes(4, 1, "rounded-v1")):
+        got = [sorted(s.mesh.extents, reverse=True) for s in shapes]
+        assert np.allclose(got, extents, rtol=0, atol=2e-9)
     c = build_cluster("C1", "clumps", 1, stone_shape=StoneShape.rounded_v1())
     assert c == build_cluster("C1", "clumps", 1)
 
