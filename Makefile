@@ -110,12 +110,14 @@ calibrate: install
 	$(MAKE) calibrate-clumps
 
 ## calibrate-clumps: the default clumps (faceted-v1 stones, 24 spheres): drop tests, the heap on
-##                   shape (angularity at friction 0.38, no rolling friction), drop tests again
-##                   -> inputs/calibrated-faceted-v1.toml (about 35 min on 2 cores)
+##                   shape at friction 0.38 (10 vertices: its 16 heaps without rolling friction,
+##                   then rolling friction <= 0.1 on top), drop tests again
+##                   -> inputs/calibrated-faceted-v1.toml (about 35 min on 2 cores; docs/stones.md)
 FACETED := --calibration inputs/calibrated-faceted-v1.toml --stone-shape faceted-v1 --spheres-per-clump 24
 calibrate-clumps: install
 	$(FLUME) calibrate drop $(FACETED) --shapes clumps --no-tension-only --out results/calibration/faceted-v1
-	$(FLUME) calibrate heap-shape $(FACETED) --out results/calibration/faceted-v1
+	$(FLUME) calibrate heap-shape $(FACETED) --shape-parameter vertices --shape-values 10 \
+	    --seeds-sweep 11,12,13,14,15,16,17,18,19,20,21,22,23,24,25,26 --out results/calibration/faceted-v1
 	$(FLUME) calibrate drop $(FACETED) --shapes clumps --no-tension-only --out results/calibration/faceted-v1
 
 ## campaign: the paper's 144 runs (2 clusters x 3 angles x 4 offsets x 2 shapes x 3 seeds), resumable
