@@ -104,12 +104,11 @@ diagnose-small: install
 ## calibrate: drop tests (Table 4), heap tests (Table 5), drop tests again with the heap's
 ##            friction (they interact) -> inputs/calibrated.toml + figures (about 30 min on 2 cores)
 calibrate: install
-	$(FLUME) calibrate drop --shapes spheres
-	$(FLUME) calibrate heap --shapes spheres
-	$(FLUME) calibrate drop --shapes spheres
-	$(MAKE) calibrate-clumps
+	$(FLUME) calibrate drop
+	$(FLUME) calibrate heap
+	$(FLUME) calibrate drop
 
-## calibrate-clumps: the default clumps (faceted-v1 stones, 24 spheres): drop tests, the heap on
+## calibrate-clumps: the faceted-v1 clumps (24 spheres; --stone-shape faceted-v1): drop tests, the heap on
 ##                   shape at friction 0.38 (10 vertices: its 16 heaps without rolling friction,
 ##                   then rolling friction <= 0.1 on top), drop tests again
 ##                   -> inputs/calibrated-faceted-v1.toml (about 35 min on 2 cores; docs/stones.md)

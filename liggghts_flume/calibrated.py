@@ -61,7 +61,9 @@ MODEL_OPTIONAL = {"stone_shape": "rounded-v1"}
 # calibrated shape its parameters: [clumps.heap] stone_shape).  rounded-v1's file is the original
 # inputs/calibrated.toml, so the runs made before issue 26 keep their contact and keys.
 STONE_SHAPE_FILES = {"faceted-v1": "calibrated-faceted-v1.toml", "rounded-v1": "calibrated.toml"}
-DEFAULT_STONE_SHAPE = "faceted-v1"
+# the clumps' default stays the rounded-v1 stones (results/campaign/ was made with them and is
+# not re-run with the faceted-v1 ones yet); faceted-v1 is chosen by name
+DEFAULT_STONE_SHAPE = "rounded-v1"
 
 
 def stone_shape_preset(name: str) -> StoneShape:

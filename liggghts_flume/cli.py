@@ -66,11 +66,12 @@ def _scenario_args(p: argparse.ArgumentParser, parts=("flume", "stones", "run"))
     if "stones" in parts:
         g.add_argument("--seed", type=int, default=1, help="random seed of the cluster (default 1)")
         g.add_argument("--spheres-per-clump", type=int, default=None,
-                       help="clump resolution (default: the stone shape's calibrated one, 24 "
-                            "for faceted-v1, 12 for rounded-v1)")
-        g.add_argument("--stone-shape", default="faceted-v1",
-                       help="the clumps' stone shape: faceted-v1 (the heap-calibrated faceted "
-                            "stones, default) or rounded-v1 (the smooth stones before issue 26)")
+                       help="clump resolution (default: the stone shape's calibrated one, 12 "
+                            "for rounded-v1, 24 for faceted-v1)")
+        g.add_argument("--stone-shape", default="rounded-v1",
+                       help="the clumps' stone shape: rounded-v1 (the smooth stones of "
+                            "results/campaign, default) or faceted-v1 (the heap-calibrated "
+                            "faceted stones of issue 26)")
     if "run" not in parts:
         return
     _contact_args(g)
@@ -234,7 +235,7 @@ def cmd_plot(a) -> int:
 
 def cmd_demo(a) -> int:
     a.cluster, a.shape, a.angle, a.offset, a.bed = "C1", "clumps", 45.0, 0.0, "perforated"
-    a.seed, a.spheres_per_clump, a.max_time, a.stone_shape = 1, None, 4.0, "faceted-v1"
+    a.seed, a.spheres_per_clump, a.max_time, a.stone_shape = 1, None, 4.0, "rounded-v1"
     a.contact, a.calibration, a.verify, a.export = "calibrated", None, False, False
     print("demo: C1 (53 stones, 8 kg), 45 deg, wall at the toe, clumps, perforated bed")
     return cmd_run(a)
@@ -585,8 +586,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="a campaign's runs.csv: read those finished runs with --model's pads "
                         "instead of running (only for a model without contact changes)")
     p.add_argument("--stone-shape", default=None, choices=("faceted-v1", "rounded-v1"),
-                   help="the clumps' stones, each with its calibration (default faceted-v1; "
-                        "rounded-v1: the smooth stones and campaign before issue 26)")
+                   help="the clumps' stones, each with its calibration (default rounded-v1, "
+                        "the stones of results/campaign; faceted-v1: issue 26's faceted stones)")
     _contact_args(p)
     p.set_defaults(func=cmd_campaign, outputs={"store": "dir", "out": "dir"},
                    counts=("seeds", "workers"))

@@ -114,8 +114,8 @@ def stone_shape_calibration(stone_shape) -> Path | None:
 def default_contact(shape: str, path=None, stone_shape=None) -> ContactModel:
     """The default contact of a flume run of ``shape``: the shape's drop- and heap-test
     calibration in the calibration file (``path``; None: the clumps' stone shape's file,
-    :func:`stone_shape_calibration` - inputs/calibrated-faceted-v1.toml for the default
-    clumps -, inputs/calibrated.toml for spheres and the rounded-v1 clumps).
+    :func:`stone_shape_calibration` - inputs/calibrated.toml for spheres and the rounded-v1
+    clumps (the default), inputs/calibrated-faceted-v1.toml for the faceted-v1 clumps).
 
     The only place a Scenario's default contact is chosen.  A file without that shape's
     ``[shape.drop]`` and ``[shape.heap]`` is an error (FlumeInputError naming the file), never
@@ -138,9 +138,10 @@ class Scenario:
     # spheres (as every run before issue 26 holds it): ``clump_spheres``
     spheres_per_clump: int | None = None
     # the clumps' generated shapes and packing: a rocks.shapes.StoneShape, a table of its
-    # fields or a preset name (calibrated.STONE_SHAPE_FILES; "faceted-v1" is the shape of the
-    # heap calibration, read from its file when asked for: stone_shape_spec).  Spheres ignore
-    # it; it is not in the run key of spheres nor of the rounded-v1 clumps (to_params)
+    # fields or a preset name (calibrated.STONE_SHAPE_FILES; default "rounded-v1", the stones
+    # of results/campaign; "faceted-v1" is the shape of the heap calibration, read from its
+    # file when asked for: stone_shape_spec).  Spheres ignore it; it is not in the run key of
+    # spheres nor of the rounded-v1 clumps (to_params)
     stone_shape: StoneShape | str = DEFAULT_STONE_SHAPE
     n_stones: int | None = None          # a reduced cluster (tests): the first n of the gradation
     # None: default_contact(shape), the drop/heap calibration in inputs/calibrated.toml,

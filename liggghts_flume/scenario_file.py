@@ -460,10 +460,10 @@ seed = 1                 # sizes, shapes, packing and orientations in the box
 
 [stones]
 shape = "clumps"         # "clumps" (multisphere) or "spheres" (one sphere per stone)
-# spheres_per_clump = 24 # clump resolution (default: the stone shape's calibrated one)
-stone_shape = "faceted-v1"  # the clumps' shapes: "faceted-v1" (heap-calibrated faceted stones)
-                         # or "rounded-v1" (the smooth stones before issue 26), or a table of
-                         # rocks/shapes.StoneShape fields
+# spheres_per_clump = 12 # clump resolution (default: the stone shape's calibrated one)
+stone_shape = "rounded-v1"  # the clumps' shapes: "rounded-v1" (the smooth stones, default) or
+                         # "faceted-v1" (issue 26's heap-calibrated faceted stones), or a table
+                         # of rocks/shapes.StoneShape fields
 
 [contact]
 base = "calibrated"      # "calibrated" (inputs/calibrated.toml, for the shape) or "table6"

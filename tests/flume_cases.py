@@ -12,7 +12,8 @@ def reduced_scenario(**changes) -> Scenario:
                     box_length_m=0.3, base_pad_length_m=0.125),
         cluster="C1", shape="clumps", seed=3, n_stones=6,
         # the smooth stones these cases were made with (their stored decks and measured
-        # numbers); the faceted-v1 default has tests of its own (test_stone_shapes, test_deck)
+        # numbers; also the default); faceted-v1 has tests of its own (test_stone_shapes,
+        # test_deck)
         stone_shape="rounded-v1",
         control=RunControl(settle_time_s=0.5, max_time_s=1.5, min_time_s=0.8,
                            quench_time_s=0.3))

@@ -190,7 +190,7 @@ def build_cluster(name: str | ClusterSpec = "C1", representation: str = "clumps"
     sphere of the template's volume-equivalent diameter. ``shape_files`` (STL paths) replace the
     ``n_shapes`` generated shapes. Templates: shapes x ``size_classes``, largest first.
     ``stone_shape`` (a :class:`~.shapes.StoneShape`; None: "rounded-v1", the generator before
-    issue 26 - a Scenario passes its own, by default the calibrated "faceted-v1") sets
+    issue 26 - a Scenario passes its own, by default "rounded-v1" too) sets
     the generated shapes and the clumps' ``overlap`` and ``min_radius_ratio``, unless those are
     given here (then they win; a user's STL shapes take only the clump settings).
 

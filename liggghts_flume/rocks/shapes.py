@@ -8,7 +8,7 @@ stones (its Figs. 5 and 7), hence four generated shapes by default.
 Two generated styles, chosen by a :class:`StoneShape` (the one home of the shape parameters,
 with their defaults and sources; the named presets are ``calibrated.STONE_SHAPE_FILES``):
 
-``"faceted"`` (the default clumps' style since issue 26; the calibrated preset "faceted-v1"): the convex hull of ``vertices`` points drawn
+``"faceted"`` (issue 26; the calibrated preset "faceted-v1"): the convex hull of ``vertices`` points drawn
 uniformly in direction on an ellipsoid a >= b >= c, with b/a ~ U(``elongation``) and c/b ~
 U(``flatness``), each point pushed out radially by a factor 1 + ``roughness`` * U(-1, 1). A
 convex polyhedron: flat faces and sharp edges, watertight by construction. ``vertices`` sets the

@@ -10,7 +10,7 @@ from ..errors import FlumeInputError
 # the run verb's scenario flags and their defaults: with a FILE they must stay unset
 RUN_FLAG_DEFAULTS = {"cluster": "C1", "shape": "clumps", "angle": 45.0, "offset": 0.0,
                      "bed": "perforated", "seed": 1, "spheres_per_clump": None, "max_time": 4.0,
-                     "stone_shape": "faceted-v1",
+                     "stone_shape": "rounded-v1",
                      "model": "baseline"}
 
 
