@@ -72,42 +72,13 @@ def source_files(experiment: str) -> list[Path]:
 
 
 @lru_cache(maxsize=None)
-def code_digest(experiment: str) -> str:
-    """Hash of ``experiment``'s deck templates and of the code that writes its inputs."""
+def templates_digest(experiment: str) -> str:
+    """Hash of ``experiment``'s deck templates and of the code that writes its inputs: part
+    of each of its run keys, so a changed deck (or mesh, stone or contact code) is re-run."""
     h = hashlib.sha256()
     for path in source_files(experiment):
         h.update(path.name.encode() + b"\0" + path.read_bytes())
     return h.hexdigest()[:16]
-
-
-EQUIVALENCES_FILE = "digest-equivalences.toml"
-
-
-@lru_cache(maxsize=None)
-def digest_equivalences() -> dict:
-    """(experiment, code digest) -> the digest of record, from inputs/digest-equivalences.toml:
-    code changes that were checked to write every input the earlier code wrote byte for byte
-    (benchmarks/digest_equivalence.py re-writes the stored runs' inputs and compares)."""
-    import tomllib
-
-    from .paths import data_path
-
-    path = data_path(EQUIVALENCES_FILE)
-    if not path.exists():
-        return {}
-    with open(path, "rb") as f:
-        rows = tomllib.load(f).get("equivalence", [])
-    return {(r["experiment"], r["code"]): r["record"] for r in rows}
-
-
-def templates_digest(experiment: str) -> str:
-    """The digest of ``experiment``'s deck templates and input-writing code that its run keys
-    hold, so a changed deck (or mesh, stone or contact code) is re-run: ``code_digest``, or the
-    earlier digest it was checked to be equivalent to (``digest_equivalences``: a change that
-    adds inputs - issue 26's stone shapes - without changing any the earlier code wrote keeps
-    the earlier runs' keys; any further change of the code hashes anew)."""
-    d = code_digest(experiment)
-    return digest_equivalences().get((experiment, d), d)
 
 
 def fmt(x: float) -> str:

@@ -222,7 +222,7 @@ class Scenario:
         params["contact"] = dataclasses.asdict(self.contact_model)
         params["spheres_per_clump"] = self.clump_spheres
         # a sphere has no shape, and the rounded-v1 clumps are the runs made before the
-        # option existed: neither key holds it, so their runs keep their keys
+        # option existed: neither key holds it, so their runs keep their key parameters
         if self.shape == "spheres" or self.stone_shape_spec == StoneShape.rounded_v1():
             del params["stone_shape"]
         else:

@@ -42,20 +42,14 @@ def test_the_spheres_deck_is_the_one_before_the_stone_shapes(tmp_path, deck_file
     assert (tmp_path / deck_file).read_text() == stored.read_text()
 
 
-def test_spheres_and_rounded_clumps_keep_their_run_keys_and_digest():
-    """Their keys hold no stone shape, and the flume code digest is the record's (deck.py,
-    inputs/digest-equivalences.toml), so the runs made before issue 26 are found again."""
-    from liggghts_flume.deck import code_digest, digest_equivalences, templates_digest
+def test_spheres_and_rounded_clumps_keep_their_run_keys():
+    """Their keys hold no stone shape (the parameters of the runs made before issue 26; a
+    moved code digest over the same inputs is RunStore.same_inputs', test_runstore)."""
     from liggghts_flume.experiments.flume import run_key
 
     for s in (reduced_scenario(shape="spheres"), reduced_scenario(stone_shape="rounded-v1")):
         assert "stone_shape" not in run_key(s)
         assert run_key(s)["spheres_per_clump"] == 12
-    eq = digest_equivalences()
-    assert eq[("flume", "6ed50909a9bcd57d")] == "f8220b177919a21d"      # issue 26's check
-    # the code of that check maps to its record; any other code (a later change) hashes anew
-    assert templates_digest("flume") == eq.get(("flume", code_digest("flume")),
-                                               code_digest("flume"))
     faceted = run_key(reduced_scenario(stone_shape={"vertices": 12}, spheres_per_clump=24,
                                        contact=__import__("liggghts_flume.contact").contact.ContactModel()))
     assert faceted["stone_shape"]["vertices"] == 12 and faceted["spheres_per_clump"] == 24

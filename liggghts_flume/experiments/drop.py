@@ -92,7 +92,7 @@ class DropTest:
     spheres_per_clump: int = 12           # as the flume's default Scenario
     # the clumps' shapes (rocks/shapes.StoneShape or a preset; None: the default clumps',
     # calibrated.DEFAULT_STONE_SHAPE); not in the key of spheres or of rounded-v1 clumps
-    # (to_params), so the tests made before it keep their keys
+    # (to_params), so the tests made before it keep their key parameters
     stone_shape: StoneShape | str | None = None
     base_contact: ContactModel = field(default_factory=ContactModel)  # all but the damping
     spacing_m: float | None = None        # between neighbouring stones; None: auto_spacing_m
@@ -168,7 +168,7 @@ class DropTest:
 
 def shape_params(test) -> dict:
     """A drop or heap test's parameters, without ``stone_shape`` for spheres and for the
-    rounded-v1 clumps (the tests made before the option existed keep their keys)."""
+    rounded-v1 clumps (the tests made before the option existed keep their key parameters)."""
     params = dataclasses.asdict(test)
     if test.shape == "spheres" or test.stone_shape == StoneShape.rounded_v1():
         del params["stone_shape"]

@@ -84,7 +84,7 @@ class HeapTest:
     spheres_per_clump: int = 12
     # the clumps' shapes (rocks/shapes.StoneShape or a preset; None: the default clumps',
     # calibrated.DEFAULT_STONE_SHAPE); not in the key of spheres or of rounded-v1 clumps
-    # (to_params), so the tests made before it keep their keys
+    # (to_params), so the tests made before it keep their key parameters
     stone_shape: StoneShape | str | None = None
     base_contact: ContactModel | None = None   # None: the shape's drop calibration
     hopper_width_m: float = 0.17          # paper, "Coefficient of Friction"
