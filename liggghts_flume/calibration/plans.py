@@ -159,7 +159,7 @@ class ShapeHeapPlan:
     def __post_init__(self):
         from ..rocks.shapes import StoneShape
 
-        check_int("spheres_per_clump", self.spheres_per_clump, 1, 200)
+        check_int("spheres_per_clump", self.spheres_per_clump, 1, MAX_SPHERES_PER_CLUMP)
         check_choice("parameter", self.parameter, tuple(SHAPE_PARAMETERS))
         if not self.values or not self.seeds or not self.verify_seeds:
             raise FlumeInputError("values/seeds", (self.values, self.seeds),
