@@ -128,8 +128,9 @@ def test_the_descriptors_table_has_one_row_per_shape():
 
 
 def test_the_faceted_preset_is_the_shape_its_calibration_file_records():
-    """The default clumps' stones are what the heap calibration wrote, read from the file (one
-    home: inputs/calibrated-faceted-v1.toml [clumps.heap] stone_shape), at its resolution."""
+    """The faceted-v1 clumps' stones are what the heap calibration wrote, read from the file
+    (one home: inputs/calibrated-faceted-v1.toml [clumps.heap] stone_shape), at its resolution;
+    the default clumps stay the rounded-v1 ones (results/campaign/ was made with them)."""
     from liggghts_flume.calibrated import (calibration_model, data_path, read_calibrated,
                                            stone_shape_file, stone_shape_preset)
     from liggghts_flume.scenario import Scenario
@@ -141,13 +142,14 @@ def test_the_faceted_preset_is_the_shape_its_calibration_file_records():
     assert rec["friction"] == 0.38 and rec["rolling_friction"] <= 0.1
     assert stone_shape_file("faceted-v1") == path
     assert stone_shape_file("rounded-v1") is None
-    s = Scenario()
+    s = Scenario(stone_shape="faceted-v1")
     assert s.stone_shape_spec == stone_shape_preset("faceted-v1")
     assert s.clump_spheres == calibration_model(path)["spheres_per_clump"] == 24
     assert s.contact_model.source.startswith("inputs/calibrated-faceted-v1.toml [clumps]")
-    assert Scenario(stone_shape="rounded-v1").clump_spheres == 12
-    assert Scenario(stone_shape="rounded-v1").contact_model.source.startswith(
-        "inputs/calibrated.toml [clumps]")
+    for s in (Scenario(), Scenario(stone_shape="rounded-v1")):
+        assert s.stone_shape_spec == StoneShape.rounded_v1()
+        assert s.clump_spheres == 12
+        assert s.contact_model.source.startswith("inputs/calibrated.toml [clumps]")
     with pytest.raises(FlumeInputError, match="stone_shape"):
         Scenario(stone_shape="angular")
     with pytest.raises(FlumeInputError, match="spheres_per_clump"):     # no calibration of it
