@@ -3,7 +3,7 @@
 python benchmarks/campaign_clumps.py results/campaign-faceted-v1-seed1 1 faceted-v1 (issue 26)."""
 import sys
 from liggghts_flume.campaign import LocalPool, run_campaign
-from liggghts_flume.campaign.grid import grid, ANGLES_DEG, CLUSTERS, OFFSETS_M
+from liggghts_flume.campaign.grid import grid
 from liggghts_flume.runstore import RunStore
 from liggghts_flume.models import load_model
 

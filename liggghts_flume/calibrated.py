@@ -27,7 +27,7 @@ from .constants import MAX_SPHERES_PER_CLUMP, SHAPES
 from .contact import NORMAL_LAWS, ROLLING_MODELS, ContactModel, damping_ratio_from_cor
 from .errors import FlumeInputError, ReadError, check_choice, check_int
 from .paths import data_path
-from .rocks.shapes import StoneShape, shape_dict, stone_shape as _stone_shape
+from .rocks.shapes import StoneShape, stone_shape as _stone_shape
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 CALIBRATED_PATH = data_path("calibrated.toml")
