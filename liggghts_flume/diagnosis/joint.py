@@ -570,8 +570,10 @@ def forward_selection(data: CellData, candidates: list[str] | None = None, *,
     of the step's family-wise level, Bonferroni over the options, above the minimum; a search
     not open at both ends).  A pair must also beat each of its members alone under every
     scheme (the cell bootstrap's intervals at that level above 0).  The best
-    admissible single is taken unless an admissible pair beats it under every scheme; the
-    selection stops when nothing is admissible.  Options are ranked by the held-out log-RMSE
+    admissible single is taken unless an admissible pair beats it under every scheme, and
+    only if no inadmissible single fits the held-out cells better while tied with it
+    (``not_separated_from``: the data prefer a cause they cannot support, so neither is
+    kept); the selection stops when nothing is kept.  Options are ranked by the held-out log-RMSE
     of the first scheme."""
     from scipy.stats import chi2 as _chi2
 
@@ -677,7 +679,22 @@ def forward_selection(data: CellData, candidates: list[str] | None = None, *,
                         if all(ci[0] > 0.0 for ci in gain_ci(r["o"], best["o"]).values())]
         if adm_pair:
             best = min(adm_pair, key=lambda r: r["o"]["heldout"])
-        lead = best or min(rows, key=lambda r: r["o"]["heldout"])
+        # A cause the data prefer but cannot support (a single that fits the held-out cells
+        # better, is tied with the best admissible option, and fails its gain test: its gain
+        # rests on the few cells it acts on) is not told apart from it: keep neither.  Seen on
+        # the landing scenario (tests/test_criticism_hidden.py, seed 3115): a planted landing
+        # pads' restitution (held out 0.217, its cell-resampling bound -0.004) lost to a
+        # 42 Hz scan that reads every pad's spikes higher (0.223, bound +0.012).
+        rivals = [] if best is None else [
+            r for r in rows if len(r["option"]) == 1 and not r["admissible"]
+            and r["option"][0] not in best["option"]
+            and r["o"]["heldout"] < best["o"]["heldout"]
+            and _ci(r["o"]["boot"] - best["o"]["boot"], q)[0] <= 0.0]
+        not_separated = [r["option"][0] for r in rivals]
+        held_back = best if rivals else None
+        if rivals:
+            best = None
+        lead = held_back or best or min(rows, key=lambda r: r["o"]["heldout"])
         o = lead["o"]
         unlocated = [r["option"][0] for r in rows if len(r["option"]) == 1 and not r["located"]]
         step = {"step": len(tried) + 1, "added": " + ".join(lead["option"]),
@@ -700,6 +717,7 @@ def forward_selection(data: CellData, candidates: list[str] | None = None, *,
                                  and len(r["option"]) == 1 and r["admissible"]
                                  and _ci(r["o"]["boot"] - o["boot"], q)[0] <= 0.0],
                 "alpha": ALPHA,
+                "not_separated_from": not_separated,
                 "estimates": o["fit"].estimate, "cis": o["fit"].ci, "closed": o["fit"].closed,
                 "fold_fits": o["fold_fits"],
                 "others": [{"cause": " + ".join(r["option"]), "heldout_log_rmse": r["o"]["heldout"],

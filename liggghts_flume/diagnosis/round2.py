@@ -379,6 +379,10 @@ def _selection_lines(path: list, steps: list, selected: list) -> list[str]:
                         else "")
                      + (f" Not separated from the lead (held-out difference within its "
                         f"interval): {', '.join(s['tied_singles'])}." if s.get("tied_singles")
+                        else "")
+                     + (f" Not kept: {', '.join(s['not_separated_from'])} fit the held-out "
+                        f"cells better, tied with the lead, without passing the gain test: the "
+                        f"data do not tell them apart." if s.get("not_separated_from")
                         else ""))
         if s.get("pair") and s["kept"]:
             over = ", ".join(f"{c} {v:.3f}" for c, v in s["gain_over_single_ci_low"].items())
@@ -387,7 +391,8 @@ def _selection_lines(path: list, steps: list, selected: list) -> list[str]:
     lines += ["", "Selected:" if selected else
               "Selected: nothing (no located option's held-out gain is both beyond what the "
               "current model's own scatter gives, family-wise, and above 0 with the cells "
-              "resampled, under every held-out scheme)."]
+              "resampled, under every held-out scheme, without a better-fitting cause tied "
+              "with it)."]
     for s in selected:
         ci = s["ci"]
         lines.append(f"- **{s['cause']}** = {_fmt(s['estimate'])}"
