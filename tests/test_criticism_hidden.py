@@ -33,6 +33,7 @@ import pytest
 
 from liggghts_flume.diagnosis import features as F
 from liggghts_flume.diagnosis.causes import get_cause
+from liggghts_flume.diagnosis.joint import is_run_cause
 from liggghts_flume.diagnosis.round2 import criticize
 from liggghts_flume.diagnosis.scenarios import get_scenario
 from liggghts_flume.diagnosis.synthesize import measured_log_sd
@@ -81,9 +82,9 @@ def _synthetic_runs(store, sc, planted, seed):
     for cfg in sc.configurations:
         for k, s in enumerate(sc.synthetic_seeds(seed), 1):
             x = sc.scenario(*cfg, s)
-            for name in ("runout_friction", "rolling_friction"):
-                if name in planted:
-                    x = get_cause(name).apply_run(x, planted[name])
+            for name, value in planted.items():
+                if is_run_cause(name):
+                    x = get_cause(name).apply_run(x, value)
             scen.append(x)
             keys.append((cfg, k))
     done = ensure_runs(scen, store_root=store)

@@ -7,7 +7,8 @@ diagnose in CI.  ``paper``: the flume of the paper and the 42 measured cells of 
 with the campaign's runs as the baseline (the same Scenarios, so the same run directories).
 
 Held-out folds: ``small`` holds out wall offsets (fit at x = 0, judge at x = 0.25 m, and back);
-``paper`` holds out clusters (fit on C1, judge on C2, and back).
+``paper`` holds out clusters (fit on C1, judge on C2, and back); ``runout`` and ``landing``
+(walls set back, so that a run-out or landing-pad property shows) hold out slope angles.
 """
 
 from __future__ import annotations
@@ -79,6 +80,22 @@ def _runout() -> DiagnosisScenario:
                              grid_points={"runout_friction": (0.2, 0.8, 1.5)})
 
 
+def _landing() -> DiagnosisScenario:
+    """The small flume with its walls set back (0.20, 0.25 and 0.30 m), held out by angle:
+    every configuration has a landing-pad cell, where a property of the landing pads' cover
+    shows (the screening's second-largest effect, results/screening/summary.csv), and each
+    fold's training cells hold landing pads of two angles.  Measured on its own runs (seeds
+    1-3, 2026-12-22), the pads' restitution input at 0.6 against the calibrated 0.186, in SE
+    of a three-test cell mean: the landing pads +5.5 / +1.8 / +0.4 (30 deg, 0.20 / 0.25 /
+    0.30 m), +4.2 / +7.2 / +7.6 (45 deg), +2.7 / +5.7 / +5.1 (60 deg); the walls -2.1 to
+    +0.2.  Walls at 0.10 and 0.40 m see less (at most +0.8 and +1.2 SE), 0.15 m +1.9 to +3.2.
+    With two offsets (0.20, 0.30) a planted 0.51 (3.0 SE RMS) was missed: its gain rested on
+    the four cells it moved (cell-resampling bound -0.012)."""
+    small = _small()
+    configs = tuple(("C1", a, o) for a in (30.0, 45.0, 60.0) for o in (0.20, 0.25, 0.30))
+    return DiagnosisScenario("landing", small.base, configs, fold_by="angle_deg")
+
+
 def _paper() -> DiagnosisScenario:
     from ..campaign.grid import ANGLES_DEG, CLUSTERS, OFFSETS_M
 
@@ -96,7 +113,7 @@ def _paper() -> DiagnosisScenario:
                                           "restitution": (0.06,)})
 
 
-SCENARIOS = {"small": _small, "runout": _runout, "paper": _paper}
+SCENARIOS = {"small": _small, "runout": _runout, "landing": _landing, "paper": _paper}
 
 
 def get_scenario(name: str) -> DiagnosisScenario:

@@ -1,0 +1,109 @@
+"""Power and false inclusion of the criticism for a surface property planted in real runs.
+
+A planted landing pads' restitution (drawn over its plausible range, diagnosis/plausible.py)
+on the ``landing`` scenario (diagnosis/scenarios.py: walls set back 0.20-0.30 m at 30/45/60
+deg, held out by slope angle), with the candidates a pad fit could use to absorb it (the pad's
+window, scan rate and capacity).  Each draw: three new packings a configuration with the
+property planted (and the same packings without it, for its effect in standard errors of a
+three-test cell mean), read by the baseline pad times the lab's scatter; only that CSV reaches
+the criticism.  It records what a hidden-effect test would assert, without asserting it (the
+method does not pass yet: docs/criticism.md, Round 7):
+
+* above the bar: the restitution kept first (and its estimate); below: nothing kept;
+* never a cause that was not planted, unless the report says it is not told apart from it.
+
+    .venv/bin/python benchmarks/landing_power.py --draws 10 [--seeds 3051,3115] [--store DIR]
+      -> benchmarks/landing_power.csv (one row a draw, appended: a resumable record)
+"""
+
+from __future__ import annotations
+
+import argparse
+import random
+import sys
+import tempfile
+from pathlib import Path
+
+import pandas as pd
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+CAUSE = "landing_pads_restitution"
+CANDIDATES = [CAUSE, "sensor_window", "sensor_scan_rate", "sensor_capacity"]
+
+
+def run_effect_in_se(planted_runs, baseline_runs) -> float:
+    """RMS over cells of a planted run cause's effect on a cell's mean log peak (the same
+    packings run with and without it, read by the baseline pad, no scatter), in standard
+    errors of a three-test cell mean under the lab's scatter."""
+    import math
+
+    import numpy as np
+
+    from liggghts_flume.diagnosis.synthesize import measured_log_sd
+    from postproc.pad_response import PadModel
+
+    def cell_logs(runs):
+        cells: dict = {}
+        for cfg, _, loc, cap, sig in runs:
+            peak = sig.expected_peak(PadModel(capacity_pa=cap))
+            cells.setdefault((cfg, loc), []).append(math.log(max(peak, 1e-9)))
+        return {k: np.mean(v) for k, v in cells.items()}
+
+    a, b = cell_logs(planted_runs), cell_logs(baseline_runs)
+    m = np.array([a[k] - b[k] for k in b])
+    return float(np.sqrt(np.mean(m ** 2)) / (measured_log_sd() / math.sqrt(3)))
+
+
+def one_draw(seed: int, store: str) -> dict:
+    from liggghts_flume.diagnosis.causes import get_cause
+    from liggghts_flume.diagnosis.plausible import PLAUSIBLE
+    from liggghts_flume.diagnosis.round2 import criticize
+    from liggghts_flume.diagnosis.scenarios import get_scenario
+    from tests import test_criticism_hidden as H
+
+    sc = get_scenario("landing")
+    cause = get_cause(CAUSE)
+    grid = sc.grid(cause)
+    base_value = cause.baseline(sc.base, sc.sensors)
+    feats = H._features(store, sc, {CAUSE: [v for v in grid if v != base_value]})
+    value = random.Random(seed).uniform(PLAUSIBLE[CAUSE].lo, PLAUSIBLE[CAUSE].hi)
+    runs = H._synthetic_runs(store, sc, {CAUSE: value}, seed)
+    effect = run_effect_in_se(runs, H._synthetic_runs(store, sc, {}, seed))
+    with tempfile.TemporaryDirectory() as tmp:
+        measured = H._measured(runs, {}, seed, Path(tmp) / "m.csv")
+        rep = criticize(feats, Path(tmp) / "report", measured_path=measured,
+                        fold_by="angle_deg", candidates=CANDIDATES, figures=False)
+    kept = [c for st in rep["steps"] if st["kept"] for c in st["added_causes"]]
+    invented = [c for st in rep["steps"] if st["kept"] for c in st["added_causes"]
+                if c != CAUSE and CAUSE not in st["tied_singles"]]
+    est = {s["cause"]: s["estimate"] for s in rep["selected"]}
+    first = rep["steps"][0]
+    return {"seed": seed, "value": round(value, 4), "baseline": round(base_value, 4),
+            "effect_se": round(effect, 3), "kept": "+".join(kept) or "nothing",
+            "invented": "+".join(invented), "estimate": est.get(CAUSE),
+            "step1_lead": first["added"], "step1_kept": first["kept"],
+            "step1_gain_low": min(first["gain_low_one_sided"].values()),
+            "step1_not_separated_from": "+".join(first.get("not_separated_from", []))}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--draws", type=int, default=10, help="fresh draws (besides --seeds)")
+    ap.add_argument("--seeds", default="", help="comma-separated seeds to replay")
+    ap.add_argument("--store", default=str(ROOT / "runs"))
+    ap.add_argument("--out", default=str(ROOT / "benchmarks" / "landing_power.csv"))
+    a = ap.parse_args(argv)
+    seeds = [int(s) for s in a.seeds.split(",") if s.strip()]
+    seeds += [random.SystemRandom().randrange(10 ** 5) for _ in range(a.draws)]
+    out = Path(a.out)
+    for seed in seeds:
+        row = one_draw(seed, a.store)
+        print(row, flush=True)
+        pd.DataFrame([row]).to_csv(out, mode="a", header=not out.exists(), index=False)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
