@@ -80,7 +80,8 @@ def one_draw(seed: int, store: str) -> dict:
                 if c != CAUSE and CAUSE not in st["tied_singles"]]
     est = {s["cause"]: s["estimate"] for s in rep["selected"]}
     first = rep["steps"][0]
-    return {"seed": seed, "value": round(value, 4), "baseline": round(base_value, 4),
+    return {"seed": seed, "variant_seeds": len(sc.variant_seeds), "value": round(value, 4),
+            "baseline": round(base_value, 4),
             "effect_se": round(effect, 3), "kept": "+".join(kept) or "nothing",
             "invented": "+".join(invented), "estimate": est.get(CAUSE),
             "step1_lead": first["added"], "step1_kept": first["kept"],

@@ -63,12 +63,13 @@ def store(tmp_path_factory):
 
 
 def _features(store, sc, variants=None):
-    """Features of the baseline runs (3 seeds) and a run cause's variants (1 seed)."""
+    """Features of the baseline runs (3 seeds) and a run cause's variants (the scenario's
+    variant_seeds)."""
     scen = [sc.scenario(*cfg, s) for cfg in sc.configurations for s in sc.seeds]
     for name, values in (variants or {}).items():
         cause = get_cause(name)
-        scen += [cause.apply_run(sc.scenario(*cfg, 1), v) for v in values
-                 for cfg in sc.configurations]
+        scen += [cause.apply_run(sc.scenario(*cfg, s), v) for v in values
+                 for cfg in sc.configurations for s in sc.variant_seeds]
     done = ensure_runs(scen, store_root=store)
     bad = [r for _, r in done if isinstance(r, Exception)]
     assert not bad, bad[:2]

@@ -93,7 +93,8 @@ def _landing() -> DiagnosisScenario:
     the four cells it moved (cell-resampling bound -0.012)."""
     small = _small()
     configs = tuple(("C1", a, o) for a in (30.0, 45.0, 60.0) for o in (0.20, 0.25, 0.30))
-    return DiagnosisScenario("landing", small.base, configs, fold_by="angle_deg")
+    return DiagnosisScenario("landing", small.base, configs, fold_by="angle_deg",
+                             variant_seeds=(1, 2, 3))
 
 
 def _paper() -> DiagnosisScenario:
