@@ -201,6 +201,10 @@ class RunStore:
     def __init__(self, root: Path | str = "runs", verify: bool = False):
         self.root = Path(root)
         self.verify = bool(verify)
+        # finished runs' (parameters without the code digests, input hashes), read once per
+        # store object: a finished run's manifest never changes (same_inputs re-checks the
+        # run it picks with inspect_run), so a campaign's misses do not re-read the store
+        self._code_free: dict[str, tuple[str, dict]] = {}
 
     def path_for(self, kind: str, params: dict) -> Path:
         return self.root / f"{kind}-{params_hash(params)}"
@@ -229,7 +233,7 @@ class RunStore:
         """The intact finished run of ``kind`` whose parameters are ``params`` but for the
         code digests (CODE_DIGESTS) and whose manifest has every file now in ``directory``
         (the inputs just written) with the same SHA-256; None if there is none."""
-        want = _without_code(params)
+        want = canonical_json(_without_code(params))
         inputs = {p.relative_to(directory).as_posix(): file_sha256(p)
                   for p in sorted(Path(directory).rglob("*")) if p.is_file()}
         if not inputs:
@@ -237,14 +241,18 @@ class RunStore:
         for path in sorted(self.root.glob(f"{kind}-*")):
             if not _FINAL.match(path.name):
                 continue
-            try:
-                manifest = json.loads((path / MANIFEST).read_text())
-                files, old = manifest["files"], manifest["parameters"]
-            except (OSError, ValueError, KeyError, TypeError):
-                continue
-            if (not isinstance(files, dict) or not isinstance(old, dict)
-                    or _without_code(old) != want
-                    or any(files.get(rel) != h for rel, h in inputs.items())):
+            entry = self._code_free.get(path.name)
+            if entry is None:
+                try:
+                    manifest = json.loads((path / MANIFEST).read_text())
+                    files, old = manifest["files"], manifest["parameters"]
+                except (OSError, ValueError, KeyError, TypeError):
+                    continue
+                if not isinstance(files, dict) or not isinstance(old, dict):
+                    continue
+                entry = self._code_free[path.name] = (canonical_json(_without_code(old)), files)
+            old, files = entry
+            if old != want or any(files.get(rel) != h for rel, h in inputs.items()):
                 continue
             problem, manifest = inspect_run(path, self.verify)
             if problem is None:
