@@ -33,29 +33,6 @@ CAUSE = "landing_pads_restitution"
 CANDIDATES = [CAUSE, "sensor_window", "sensor_scan_rate", "sensor_capacity"]
 
 
-def run_effect_in_se(planted_runs, baseline_runs) -> float:
-    """RMS over cells of a planted run cause's effect on a cell's mean log peak (the same
-    packings run with and without it, read by the baseline pad, no scatter), in standard
-    errors of a three-test cell mean under the lab's scatter."""
-    import math
-
-    import numpy as np
-
-    from liggghts_flume.diagnosis.synthesize import measured_log_sd
-    from postproc.pad_response import PadModel
-
-    def cell_logs(runs):
-        cells: dict = {}
-        for cfg, _, loc, cap, sig in runs:
-            peak = sig.expected_peak(PadModel(capacity_pa=cap))
-            cells.setdefault((cfg, loc), []).append(math.log(max(peak, 1e-9)))
-        return {k: np.mean(v) for k, v in cells.items()}
-
-    a, b = cell_logs(planted_runs), cell_logs(baseline_runs)
-    m = np.array([a[k] - b[k] for k in b])
-    return float(np.sqrt(np.mean(m ** 2)) / (measured_log_sd() / math.sqrt(3)))
-
-
 def one_draw(seed: int, store: str) -> dict:
     from liggghts_flume.diagnosis.causes import get_cause
     from liggghts_flume.diagnosis.plausible import PLAUSIBLE
@@ -70,7 +47,7 @@ def one_draw(seed: int, store: str) -> dict:
     feats = H._features(store, sc, {CAUSE: [v for v in grid if v != base_value]})
     value = random.Random(seed).uniform(PLAUSIBLE[CAUSE].lo, PLAUSIBLE[CAUSE].hi)
     runs = H._synthetic_runs(store, sc, {CAUSE: value}, seed)
-    effect = run_effect_in_se(runs, H._synthetic_runs(store, sc, {}, seed))
+    effect = H._run_effect_in_se(runs, H._synthetic_runs(store, sc, {}, seed))
     with tempfile.TemporaryDirectory() as tmp:
         measured = H._measured(runs, {}, seed, Path(tmp) / "m.csv")
         rep = criticize(feats, Path(tmp) / "report", measured_path=measured,
