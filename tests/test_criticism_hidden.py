@@ -123,6 +123,22 @@ def _effect_in_se(runs, planted) -> float:
     return float(np.sqrt(np.mean(m ** 2)) / (measured_log_sd() / math.sqrt(3)))
 
 
+def _run_effect_in_se(planted_runs, baseline_runs) -> float:
+    """RMS over cells of a planted run cause's effect on a cell's mean log peak (the same
+    packings run with and without it, read by the baseline pad, no scatter), in standard
+    errors of a three-test cell mean under the lab's scatter."""
+    def cell_logs(runs):
+        cells: dict = {}
+        for cfg, _, loc, cap, sig in runs:
+            peak = sig.expected_peak(PadModel(capacity_pa=cap))
+            cells.setdefault((cfg, loc), []).append(math.log(max(peak, 1e-9)))
+        return {k: np.mean(v) for k, v in cells.items()}
+
+    a, b = cell_logs(planted_runs), cell_logs(baseline_runs)
+    m = np.array([a[k] - b[k] for k in b])
+    return float(np.sqrt(np.mean(m ** 2)) / (measured_log_sd() / math.sqrt(3)))
+
+
 def _measured(runs, planted, seed, path):
     """Three tests a cell: the synthetic runs read by the planted pad, times the lab's
     scatter."""
@@ -186,3 +202,57 @@ def test_a_planted_scan_rate_is_found(store, tmp_path):
         if kept[0] == "sensor_scan_rate":
             first = rep["selected"][0]
             assert abs(math.log(first["estimate"] / rate)) < math.log(2.0), (first, rate)
+
+
+# The planted landing pads' restitution must move the cells by this many standard errors of a
+# cell mean (RMS) to be required.  Measured with benchmarks/landing_power.py on the landing
+# scenario with three-seed variants (benchmarks/landing_power.csv, variant_seeds = 3): of 8
+# draws, the 5 at 1.90-3.33 SE kept the restitution alone (seeds 73019, 12924, 3115, 57850,
+# 1049; estimates 0.02-0.08 from the planted 0.415-0.599), the 3 at 0.66-1.72 SE kept nothing
+# (28184 at 1.72 SE: a scan led, held back as not separated from the restitution).  The bar
+# sits above every miss and at the lowest draw that was kept; the effect grows with the
+# restitution, ~2 SE at 0.42 (docs/criticism.md, Round 7).
+MIN_LANDING_EFFECT_SE = 2.0
+# The estimate is interpolated between the variants' values (0.186, 0.33, 0.6); measured
+# estimates fell 0.02-0.08 below the planted value.
+LANDING_ESTIMATE_TOLERANCE = 0.15
+LANDING_CAUSE = "landing_pads_restitution"
+
+
+def test_a_planted_landing_pad_restitution_is_found(store, tmp_path):
+    """A surface property planted in real runs: the landing pads' restitution, drawn afresh
+    over its whole plausible range (diagnosis/plausible.py), run into three new packings a
+    configuration of the ``landing`` scenario (walls set back 0.20-0.30 m, held out by slope
+    angle), read by the baseline pad, times the lab's scatter.  Candidates: the restitution
+    and the pad causes that could absorb it (window, scan rate, capacity).  Right answer: the
+    restitution kept first, near its planted value, when its effect is at least
+    ``MIN_LANDING_EFFECT_SE``; below that, the restitution or nothing; never another cause,
+    unless the report says the data do not tell it from the restitution."""
+    from liggghts_flume.diagnosis.plausible import PLAUSIBLE
+
+    seed = _seed()
+    sc = get_scenario("landing")
+    cause = get_cause(LANDING_CAUSE)
+    base_value = cause.baseline(sc.base, sc.sensors)
+    feats = _features(store, sc, {LANDING_CAUSE: [v for v in sc.grid(cause)
+                                                  if v != base_value]})
+    rng = PLAUSIBLE[LANDING_CAUSE]
+    value = random.Random(seed).uniform(rng.lo, rng.hi)
+    runs = _synthetic_runs(store, sc, {LANDING_CAUSE: value}, seed)
+    effect = _run_effect_in_se(runs, _synthetic_runs(store, sc, {}, seed))
+    above = effect >= MIN_LANDING_EFFECT_SE
+    print(f"replay: seed {seed}, {LANDING_CAUSE} {value:.3f} (baseline {base_value:.3f}), "
+          f"effect {effect:.2f} SE ({'above' if above else 'below'} the "
+          f"{MIN_LANDING_EFFECT_SE} SE bar)")
+    measured = _measured(runs, {}, seed, tmp_path / "m.csv")
+    rep = criticize(feats, tmp_path / "report", measured_path=measured, fold_by="angle_deg",
+                    candidates=[LANDING_CAUSE, "sensor_window", "sensor_scan_rate",
+                                "sensor_capacity"], figures=False)
+    for st in rep["steps"]:
+        for c in st["added_causes"] if st["kept"] else []:
+            assert c == LANDING_CAUSE or LANDING_CAUSE in st["tied_singles"], st
+    if above:
+        first = rep["steps"][0]
+        assert first["kept"] and first["added_causes"] == [LANDING_CAUSE], first
+        est = rep["selected"][0]["estimate"]
+        assert abs(est - value) < LANDING_ESTIMATE_TOLERANCE, (est, value)
