@@ -36,8 +36,8 @@ import shlex
 import sys
 from pathlib import Path
 
-from .constants import MAX_SPHERES_PER_CLUMP
-from .errors import (FlumeError, FlumeInputError, Interrupted, ReadError, RunsFailed,
+from ..constants import MAX_SPHERES_PER_CLUMP
+from ..errors import (FlumeError, FlumeInputError, Interrupted, ReadError, RunsFailed,
                      SolverFailed, SolverNotFound, check_int, check_name, check_nonempty,
                      check_writable)
 
@@ -99,7 +99,7 @@ def _contact_args(g) -> None:
 def _contact_for(a, shape: str):
     """The ContactModel the options ask for, or None for the default (inputs/calibrated.toml,
     which the Scenario checks itself)."""
-    from .contact import ContactModel
+    from ..contact import ContactModel
 
     choice, path = getattr(a, "contact", "calibrated"), getattr(a, "calibration", None)
     if choice == "table6":
@@ -108,8 +108,8 @@ def _contact_for(a, shape: str):
         return ContactModel()
     if path is None:
         return None
-    from .calfile import require
-    from .calibrated import calibrated_contact, read_calibrated
+    from ..calfile import require
+    from ..calibrated import calibrated_contact, read_calibrated
 
     if not Path(path).is_file():
         raise FlumeInputError("--calibration", path, "an existing calibration file (TOML, as "
@@ -119,8 +119,8 @@ def _contact_for(a, shape: str):
 
 
 def _scenario(a):
-    from .geometry import Flume
-    from .scenario import RunControl, Scenario
+    from ..geometry import Flume
+    from ..scenario import RunControl, Scenario
 
     flume = Flume(slope_angle_deg=a.angle, wall_offset_m=a.offset, bed=a.bed)
     # min_time_s (1 s) may not exceed the end time: --max-time 0.5 lowers it too
@@ -132,7 +132,7 @@ def _scenario(a):
 
 
 def cmd_mesh(a) -> int:
-    from .geometry import Flume
+    from ..geometry import Flume
 
     flume = Flume(slope_angle_deg=a.angle, wall_offset_m=a.offset, bed=a.bed)
     out = Path(a.out) / flume.case_name
@@ -146,11 +146,11 @@ def cmd_mesh(a) -> int:
 
 
 def cmd_stones(a) -> int:
-    from .errors import check_choice
-    from .rocks import build_cluster, gradation_report
-    from .scenario import SHAPES
+    from ..errors import check_choice
+    from ..rocks import build_cluster, gradation_report
+    from ..scenario import SHAPES
 
-    from .calibrated import resolve_stone_shape
+    from ..calibrated import resolve_stone_shape
 
     check_choice("shape", a.shape, SHAPES)
     # the run's bound, whatever the shape (build_cluster reads it for clumps only); None:
@@ -158,7 +158,7 @@ def cmd_stones(a) -> int:
     if a.spheres_per_clump is not None:
         check_int("spheres_per_clump", a.spheres_per_clump, 1, MAX_SPHERES_PER_CLUMP)
     shape = resolve_stone_shape(a.stone_shape)
-    from .scenario import Scenario
+    from ..scenario import Scenario
 
     n = Scenario(shape=a.shape, stone_shape=a.stone_shape,
                  spheres_per_clump=a.spheres_per_clump).clump_spheres
@@ -166,7 +166,7 @@ def cmd_stones(a) -> int:
                             stone_shape=shape if a.shape == "clumps" else None)
     print(cluster.templates_table().to_string(index=False))
     if a.shape == "clumps":
-        from .rocks.descriptors import descriptors_table
+        from ..rocks.descriptors import descriptors_table
 
         print()
         print(f"stone shape {a.stone_shape}: {shape.name}")
@@ -177,18 +177,18 @@ def cmd_stones(a) -> int:
 
 
 def cmd_run(a) -> int:
-    from .experiments.flume import run_flume
-    from .models import load_model
-    from .runstore import RunStore
+    from ..experiments.flume import run_flume
+    from ..models import load_model
+    from ..runstore import RunStore
 
     if getattr(a, "file", None):
-        from .sweep.verbs import run_file
+        from ..sweep.verbs import run_file
 
         rc = run_file(a, _report)
         if a.export:
-            from .runstore import read_record
-            from .scenario_file import load_scenario_file
-            from .sweep.run_file import run_scenario
+            from ..runstore import read_record
+            from ..scenario_file import load_scenario_file
+            from ..sweep.run_file import run_scenario
 
             sf = load_scenario_file(a.file)
             store = RunStore(a.store, verify=a.verify)
@@ -210,8 +210,8 @@ def cmd_run(a) -> int:
 def cmd_deck(a) -> int:
     """The inputs of one flume run (deck, meshes, stone templates) without running LIGGGHTS:
     what ``flume run`` would give the solver, to read or to run by hand."""
-    from .experiments.flume import write_flume_inputs
-    from .models import load_model
+    from ..experiments.flume import write_flume_inputs
+    from ..models import load_model
 
     scenario = load_model(a.model).apply(_scenario(a))
     out = Path(a.out)
@@ -225,8 +225,8 @@ def cmd_deck(a) -> int:
 
 
 def cmd_plot(a) -> int:
-    from .models import load_model
-    from .runstore import read_record
+    from ..models import load_model
+    from ..runstore import read_record
 
     read_record(a.run_dir)                  # a damaged or unfinished run is never read
     return _report(Path(a.run_dir), Path(a.out) if a.out else Path(a.run_dir) / "report",
@@ -247,7 +247,7 @@ def _heldout_metrics(model) -> dict:
     report = model.provenance.get("report")
     if not report or not Path(report).exists():
         return {}
-    from .diagnosis.round2 import heldout_by_shape
+    from ..diagnosis.round2 import heldout_by_shape
 
     return {"heldout": heldout_by_shape(json.loads(Path(report).read_text()))}
 
@@ -256,7 +256,7 @@ def _campaign_from_runs(a, model) -> int:
     """The tables of a campaign's finished runs read by ``model``'s pads (no LIGGGHTS)."""
     import pandas as pd
 
-    from .campaign.results import run_row, runs_table, write_results
+    from ..campaign.results import run_row, runs_table, write_results
 
     if model.contact:
         raise FlumeInputError("--from-runs", a.from_runs,
@@ -265,7 +265,7 @@ def _campaign_from_runs(a, model) -> int:
     path = Path(a.from_runs)
     if not path.is_file():
         raise ReadError(f"{path}: no runs.csv")
-    from .runstore import inspect_run
+    from ..runstore import inspect_run
 
     try:
         table = pd.read_csv(path, encoding="utf-8")
@@ -303,9 +303,9 @@ def _campaign_base(path: str, table6: bool):
     flume, stones and run control; the grid sets cluster, angle, offset, shape and seed, and
     the contact follows each shape (``--contact``/``--calibration``), so the file may not
     change the contact."""
-    from .contact import ContactModel
-    from .scenario import default_contact
-    from .scenario_file import load_scenario_file
+    from ..contact import ContactModel
+    from ..scenario import default_contact
+    from ..scenario_file import load_scenario_file
 
     if not Path(path).is_file():
         raise FlumeInputError("--base", path, "an existing scenario file (flume init writes one)")
@@ -319,17 +319,17 @@ def _campaign_base(path: str, table6: bool):
 
 
 def cmd_campaign(a) -> int:
-    from .campaign import (CampaignFailed, DaskExecutor, LocalPool, paper_grid, run_campaign,
+    from ..campaign import (CampaignFailed, DaskExecutor, LocalPool, paper_grid, run_campaign,
                            small_grid)
-    from .campaign.execute import check_scheduler
-    from .contact import ContactModel
-    from .runstore import RunStore
+    from ..campaign.execute import check_scheduler
+    from ..contact import ContactModel
+    from ..runstore import RunStore
 
     if a.scheduler and a.workers is not None:
         raise FlumeInputError("--workers", a.workers, "not with --scheduler (the cluster has its own)")
     if a.scheduler:
         check_scheduler(a.scheduler, name="--scheduler")
-    from .models import load_model
+    from ..models import load_model
 
     model = load_model(a.model)
     if a.from_runs:
@@ -347,13 +347,13 @@ def cmd_campaign(a) -> int:
     if a.contact == "calibrated" and a.calibration is None:
         base = None                          # each shape's default calibration
     else:
-        from .scenario import Scenario
+        from ..scenario import Scenario
 
         base = Scenario(contact=ContactModel())
     if a.base is not None:
         base = _campaign_base(a.base, table6=base is not None)
     if a.stone_shape is not None:        # the clumps' stones (and their calibration)
-        from .scenario import Scenario
+        from ..scenario import Scenario
 
         base = (base or Scenario()).replace(stone_shape=a.stone_shape)
     scenarios = small_grid(seeds=seeds, base=base) if a.small else paper_grid(seeds=seeds,
@@ -395,8 +395,8 @@ def cmd_campaign(a) -> int:
 
 
 def cmd_calibrate(a) -> int:
-    from . import calibrated
-    from . import calibration as cal
+    from .. import calibrated
+    from .. import calibration as cal
 
     out, path = Path(a.out), a.calibration
     if a.quick:                              # a smoke test never replaces inputs/calibrated.toml
@@ -730,7 +730,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="re-hash every file (default: where size or mtime changed)")
     p.set_defaults(func=cmd_store)
 
-    from .sweep.verbs import add_parsers   # init, sweep, chart (scenario files, issue 17)
+    from ..sweep.verbs import add_parsers   # init, sweep, chart (scenario files, issue 17)
 
     add_parsers(sub)
     return parser
@@ -749,8 +749,8 @@ def _export(run_dir, out, every, model) -> None:
 
 
 def cmd_export(a) -> int:
-    from .models import load_model
-    from .runstore import read_record
+    from ..models import load_model
+    from ..runstore import read_record
 
     run_dir = Path(a.run_dir)
     read_record(run_dir)                    # a damaged or unfinished run is never read
@@ -766,7 +766,7 @@ def _version_of(name: str) -> int:
 
 
 def cmd_adopt(a) -> int:
-    from .models import MODEL_DIR, load_model, model_toml, next_model_name
+    from ..models import MODEL_DIR, load_model, model_toml, next_model_name
 
     path = Path(a.report)
     if not path.exists():
@@ -777,8 +777,8 @@ def cmd_adopt(a) -> int:
         raise ReadError(f"{path}: not JSON ({exc})") from None
     if not report.get("selected"):
         raise FlumeInputError("report", str(path), "a report that selected at least one cause")
-    from .diagnosis.causes import contact_changes
-    from .diagnosis.plausible import judge, plausible
+    from ..diagnosis.causes import contact_changes
+    from ..diagnosis.plausible import judge, plausible
 
     for sel in report["selected"]:                 # judged now, whatever the report says
         sel["plausibility"] = judge(sel["cause"], sel["estimate"])
@@ -810,8 +810,8 @@ def cmd_adopt(a) -> int:
 
 
 def cmd_screen(a) -> int:
-    from .diagnosis.screening import screen
-    from .errors import check_choice
+    from ..diagnosis.screening import screen
+    from ..errors import check_choice
 
     check_choice("cluster", a.cluster, ("C1", "C2"))
     check_choice("shape", a.shape, ("spheres", "clumps"))
@@ -821,7 +821,7 @@ def cmd_screen(a) -> int:
     print("largest effects (RMS over the cells, in SE of an effect): " + ", ".join(
         f"{r.factor} {r.rms_effect_se:.1f}" for r in top.itertuples()) + f"; tables in {a.out}")
     if a.design_loads:
-        from .diagnosis.screening import load_sensitivity
+        from ..diagnosis.screening import load_sensitivity
 
         eff = load_sensitivity(a.design_loads, cluster=a.cluster, shape=a.shape, seed=a.seed,
                                store_root=a.store, workers=a.workers)
@@ -833,8 +833,8 @@ def cmd_screen(a) -> int:
 
 
 def cmd_criticize(a) -> int:
-    from .diagnosis import features as F
-    from .diagnosis.round2 import criticize
+    from ..diagnosis import features as F
+    from ..diagnosis.round2 import criticize
 
     if a.merge_store is not None and not Path(a.merge_store).is_dir():
         # a missing store is not an empty one: it would add nothing and say so as a success
@@ -845,12 +845,12 @@ def cmd_criticize(a) -> int:
             raise FlumeInputError(flag, getattr(a, flag[2:].replace("-", "_")),
                                   "only with --rerun (without it the features table is read)")
     if a.rerun:
-        from .diagnosis.variants import (ensure_runs, finished_flume_runs, one_run_per_scenario,
+        from ..diagnosis.variants import (ensure_runs, finished_flume_runs, one_run_per_scenario,
                                          parse_variants, variant_scenarios)
 
         variants = parse_variants(a.variant)
         if not a.from_store:
-            from .campaign.grid import paper_grid
+            from ..campaign.grid import paper_grid
 
             scenarios = paper_grid() + variant_scenarios(variants)
             failed = [(s.label, r) for s, r in ensure_runs(scenarios, store_root=a.store,
@@ -870,7 +870,7 @@ def cmd_criticize(a) -> int:
     elif a.merge_store:
         import pandas as pd
 
-        from .diagnosis.variants import finished_flume_runs, scenarios_not_in
+        from ..diagnosis.variants import finished_flume_runs, scenarios_not_in
 
         df = F.read_features(a.features)
         new = scenarios_not_in(finished_flume_runs(a.merge_store, paper_only=True),
@@ -895,7 +895,7 @@ def cmd_criticize(a) -> int:
 
 
 def cmd_recalibrate(a) -> int:
-    from .diagnosis.recalibrated import RECALIBRATIONS, main
+    from ..diagnosis.recalibrated import RECALIBRATIONS, main
 
     known = [r.name for r in RECALIBRATIONS]
     for n in a.names:                  # an unknown name would silently select nothing
@@ -907,8 +907,8 @@ def cmd_recalibrate(a) -> int:
 
 
 def cmd_synthesize(a) -> int:
-    from .diagnosis import parse_effects, synthesize
-    from .diagnosis.scenarios import get_scenario
+    from ..diagnosis import parse_effects, synthesize
+    from ..diagnosis.scenarios import get_scenario
 
     get_scenario(a.scenario)
     effects = parse_effects(a.effect)
@@ -920,9 +920,9 @@ def cmd_synthesize(a) -> int:
 
 
 def cmd_diagnose(a) -> int:
-    from .diagnosis import diagnose
-    from .diagnosis.diagnose import read_measured
-    from .diagnosis.scenarios import get_scenario
+    from ..diagnosis import diagnose
+    from ..diagnosis.diagnose import read_measured
+    from ..diagnosis.scenarios import get_scenario
 
     sc = get_scenario(a.scenario)
     if a.measured is None and a.scenario != "paper":
@@ -932,7 +932,7 @@ def cmd_diagnose(a) -> int:
     read_measured(a.measured, sc)          # the whole file checked before any run
     causes = [c.strip() for c in a.causes.split(",")] if a.causes is not None else None
     if causes:
-        from .diagnosis.causes import get_cause
+        from ..diagnosis.causes import get_cause
 
         for c in causes:
             if not c:                        # "a,,b": an empty name is no cause
@@ -951,7 +951,7 @@ def cmd_diagnose(a) -> int:
 
 
 def cmd_store(a) -> int:
-    from .runstore import clean, scan
+    from ..runstore import clean, scan
 
     root = Path(a.store)
     if not root.is_dir():
@@ -1032,7 +1032,7 @@ def handled(call, command: str) -> int:
     error line and run directory, exit 3; some runs of a study failed -> which, exit 4;
     SIGINT/SIGTERM -> what finished and how to resume, exit 130/143; anything else is a bug
     and keeps its traceback."""
-    from .interrupts import EXIT_CODES, handle_signals
+    from ..interrupts import EXIT_CODES, handle_signals
 
     _setup_logging()
     try:
@@ -1067,7 +1067,3 @@ def handled(call, command: str) -> int:
         print(f"flume: error: {where}: {err.strerror or err} (free the space or choose "
               "another path, then run again: finished runs are kept)", file=sys.stderr)
         return 2
-
-
-if __name__ == "__main__":
-    sys.exit(main())
