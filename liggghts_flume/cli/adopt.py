@@ -1,0 +1,75 @@
+"""``flume adopt``: a criticism's selected causes written as a named model
+(inputs/models/NAME.toml)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from ..errors import FlumeInputError, ReadError, check_name
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("adopt", help="write a criticism's selected causes as a named model "
+                       "(inputs/models/NAME.toml) with their provenance")
+    p.add_argument("--report", default="results/diagnosis/report.json")
+    p.add_argument("--name", default=None,
+                   help="default: the next free extended-vN in inputs/models")
+    p.add_argument("--version", type=int, default=None,
+                   help="default: N of the name's -vN, else 1")
+    p.add_argument("--out", default=None, help="file (default inputs/models/NAME.toml)")
+    p.add_argument("--allow-implausible", action="store_true",
+                   help="adopt even where an estimate lies outside its cause's plausible range "
+                        "(diagnosis/plausible.py): the fit absorbing another error")
+    p.set_defaults(func=cmd_adopt, outputs={"out": "file"})
+
+
+def cmd_adopt(a) -> int:
+    from ..models import MODEL_DIR, load_model, model_toml, next_model_name
+
+    path = Path(a.report)
+    if not path.exists():
+        raise ReadError(f"{path}: no criticism report (flume criticize writes it)")
+    try:
+        report = json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise ReadError(f"{path}: not JSON ({exc})") from None
+    if not report.get("selected"):
+        raise FlumeInputError("report", str(path), "a report that selected at least one cause")
+    from ..diagnosis.causes import contact_changes
+    from ..diagnosis.plausible import judge, plausible
+
+    for sel in report["selected"]:                 # judged now, whatever the report says
+        sel["plausibility"] = judge(sel["cause"], sel["estimate"])
+    bad = [(sel["cause"], sel["estimate"]) for sel in report["selected"]
+           if sel["plausibility"] == "implausible"]
+    if bad and not a.allow_implausible:
+        c, v = bad[0]
+        p = plausible(c)
+        raise FlumeInputError(f"{path}: selected {c}", v,
+                              f"an estimate in its plausible range [{p.lo:g}, {p.hi:g}] "
+                              f"({p.basis}); outside it the fit absorbs another error "
+                              "(--allow-implausible adopts it anyway)")
+    if a.name is not None:           # the name becomes inputs/models/NAME.toml
+        check_name("--name", a.name)
+    name = a.name or next_model_name()
+    version = a.version if a.version is not None else _version_of(name)
+    out = Path(a.out) if a.out else MODEL_DIR / f"{name}.toml"
+    text = model_toml(name, version, report, str(path), contact_of=contact_changes)
+    if out.exists() and out.read_text() != text:
+        # an adopted model is a record other runs, charts and scenario files refer to
+        raise FlumeInputError("name", name, f"a name no adopted model has: {out} exists and "
+                              f"differs (the next free name is {next_model_name()})")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(text)
+    model = load_model(out)                       # what was written reads back valid
+    print(f"model {model.label()} -> {out}: contact {model.contact or '-'}; pads: "
+          f"{model.pad.describe()}" + (f"; shape {model.shape}" if model.shape else ""))
+    return 0
+
+
+def _version_of(name: str) -> int:
+    import re
+
+    m = re.search(r"-v(\d+)$", name)
+    return int(m.group(1)) if m else 1

@@ -1,0 +1,79 @@
+"""``flume synthesize`` (measured-like data with effects planted) and ``flume diagnose``
+(what the simulation gets wrong against measured data, the cause, the gain): the first
+makes test data for the second."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..errors import FlumeInputError
+
+
+def add_parsers(sub) -> None:
+    p = sub.add_parser("synthesize", help="measured-like data from the pipeline with effects "
+                                          "planted (for testing the diagnosis)")
+    p.add_argument("--effect", action="append", default=[], metavar="NAME=VALUE",
+                   help="a cause switched on (repeatable); none: the baseline model")
+    p.add_argument("--scenario", default="small", help="small (reduced flume) or paper")
+    p.add_argument("--seed", type=int, default=1, help="packings and measurement noise")
+    p.add_argument("--out", required=True, help="CSV in the schema of inputs/measured")
+    p.add_argument("--truth", default=None, help="JSON with the planted effects")
+    p.add_argument("--workers", type=int, default=None)
+    p.add_argument("--store", default="runs")
+    p.set_defaults(func=cmd_synthesize, outputs={"store": "dir", "out": "file", "truth": "file"},
+                   counts=("workers",))
+
+    p = sub.add_parser("diagnose", help="what the simulation gets wrong, the cause, the gain")
+    p.add_argument("--measured", default=None, help="CSV: cluster, angle_deg, offset_m, "
+                   "location, test, force_N (as inputs/measured/*.csv); default: the paper's "
+                   "Tables 2-3 (with --scenario paper only)")
+    p.add_argument("--scenario", default="small", help="small (reduced flume) or paper")
+    p.add_argument("--out", required=True, help="report directory (report.md, report.json)")
+    p.add_argument("--causes", default=None, help="comma-separated subset of the registry")
+    p.add_argument("--workers", type=int, default=None)
+    p.add_argument("--store", default="runs")
+    p.set_defaults(func=cmd_diagnose, outputs={"store": "dir", "out": "dir"}, counts=("workers",))
+
+
+def cmd_synthesize(a) -> int:
+    from ..diagnosis import parse_effects, synthesize
+    from ..diagnosis.scenarios import get_scenario
+
+    get_scenario(a.scenario)
+    effects = parse_effects(a.effect)
+    df = synthesize(effects, a.scenario, seed=a.seed, out=a.out, truth=a.truth,
+                    store_root=a.store, workers=a.workers)
+    print(f"{len(df)} tests in {df.groupby(['cluster', 'angle_deg', 'offset_m', 'location']).ngroups}"
+          f" cells -> {a.out}" + (f" (truth: {a.truth})" if a.truth else ""))
+    return 0
+
+
+def cmd_diagnose(a) -> int:
+    from ..diagnosis import diagnose
+    from ..diagnosis.diagnose import read_measured
+    from ..diagnosis.scenarios import get_scenario
+
+    sc = get_scenario(a.scenario)
+    if a.measured is None and a.scenario != "paper":
+        raise FlumeInputError("--measured", None, f"a measured CSV: the default (the paper's "
+                              f"Tables 2-3) has only cells of --scenario paper, not of "
+                              f"{a.scenario!r} (flume synthesize makes one)")
+    read_measured(a.measured, sc)          # the whole file checked before any run
+    causes = [c.strip() for c in a.causes.split(",")] if a.causes is not None else None
+    if causes:
+        from ..diagnosis.causes import get_cause
+
+        for c in causes:
+            if not c:                        # "a,,b": an empty name is no cause
+                raise FlumeInputError("--causes", a.causes, "a comma-separated list of causes")
+            get_cause(c)
+    rep = diagnose(a.measured, a.scenario, out_dir=a.out, causes=causes, store_root=a.store,
+                   workers=a.workers)
+    g = rep["gain"] or {}
+    print(f"discrepancy: {'yes' if rep['discrepancy_detected'] else 'no'} "
+          f"(chi2 {rep['statistic']:.1f} / {rep['dof']} cells, p = {rep['p_value']:.3g}); "
+          f"best cause: {rep['best_cause']}"
+          + (f" = {rep['ranking'][0]['estimate']}" if rep["best_cause"] else "")
+          + (f"; gain {g['before'] - g['after']:.3f} in {g['metric']}" if g else "")
+          + f"\nreport: {Path(a.out) / 'report.md'}")
+    return 0
