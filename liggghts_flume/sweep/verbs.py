@@ -1,5 +1,5 @@
 """The CLI verbs of scenario files and sweeps: ``flume init``, ``flume run FILE``,
-``flume sweep``, ``flume chart`` (cli.py only registers them)."""
+``flume sweep``, ``flume chart`` (liggghts_flume/cli only registers them)."""
 
 from __future__ import annotations
 
@@ -58,7 +58,7 @@ def cmd_init(a) -> int:
 
 
 def run_file(a, report) -> int:
-    """``flume run FILE``: ``report(run_dir, out, model)`` is cli._report."""
+    """``flume run FILE``: ``report(run_dir, out, model)`` is cli.common.report_run."""
     from ..runstore import read_record
     from ..scenario_file import load_scenario_file
     from .run_file import run_scenario
