@@ -201,7 +201,7 @@ def design_chart(sweep_dir: Path | str, out: Path | str | None = None, *,
 
     plt = pyplot()
 
-    from liggghts_flume.sweep.plan import read_sweep_dir
+    from .sweep_table import read_sweep_dir
 
     runs, sweep = read_sweep_dir(sweep_dir)
     if runs.empty:

@@ -108,31 +108,3 @@ def mechanisms_table(run_dirs) -> "pd.DataFrame":
                          "runout_friction_input"),
                      **locked_load(r), **arrivals(r)})
     return pd.DataFrame(rows)
-
-
-def main(argv=None) -> int:
-    """``python -m postproc.mechanisms STORE OUT.csv``: the table of every finished run of the
-    paper's set-up in STORE at the toe wedge (60 deg, x = 0) and the far wall (x = 0.60 m)."""
-    import argparse
-
-    from liggghts_flume.diagnosis.variants import finished_flume_runs
-
-    p = argparse.ArgumentParser(description=main.__doc__)
-    p.add_argument("store")
-    p.add_argument("out")
-    a = p.parse_args(argv)
-    runs = []
-    for d in finished_flume_runs(a.store, paper_only=True):
-        import json
-
-        f = json.loads((d / "manifest.json").read_text())["parameters"]["flume"]
-        if (f["slope_angle_deg"] == 60.0 and f["wall_offset_m"] == 0.0) or f["wall_offset_m"] == 0.6:
-            runs.append(d)
-    table = mechanisms_table(runs)
-    table.to_csv(a.out, index=False, float_format="%.5g")
-    print(f"{len(table)} runs -> {a.out}")
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

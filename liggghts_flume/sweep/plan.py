@@ -26,7 +26,6 @@ from __future__ import annotations
 import copy
 import dataclasses
 import itertools
-import json
 import os
 import time
 from dataclasses import dataclass, field
@@ -39,7 +38,7 @@ from ..atomic import write_text
 from ..campaign.execute import DaskExecutor, LocalPool
 from ..campaign.results import (finish_in_progress, write_csv_atomic, write_in_progress,
                                 write_json_atomic)
-from ..errors import FlumeInputError, ReadError, RunsFailed, check_choice, check_int
+from ..errors import FlumeInputError, RunsFailed, check_choice, check_int
 from ..runstore import RunStore
 from ..scenario_file import SECTIONS, ScenarioFile, canonical_toml, read_toml, scenario_from_dict
 from .rows import ROW_COLUMNS, sweep_row
@@ -243,36 +242,3 @@ def _table(rows: list[dict], plan: SweepPlan) -> pd.DataFrame:
     cols = ["case", *plan.varied_keys, "seed", "shape", *ROW_COLUMNS]
     df = pd.DataFrame(rows, columns=cols)
     return df.sort_values(["case", "seed"]).reset_index(drop=True)
-
-
-def read_sweep_dir(sweep_dir: Path | str) -> tuple[pd.DataFrame, dict]:
-    """(runs.csv, sweep.json) of a sweep directory, each checked: readable, of a sweep (its
-    columns and keys) and with no negative or non-finite force (:func:`.rows.check_rows`)."""
-    from .rows import check_rows
-
-    d = Path(sweep_dir)
-    if not d.is_dir():
-        raise FlumeInputError("sweep_dir", str(sweep_dir), "a sweep directory (flume sweep "
-                              "writes runs.csv and sweep.json there)")
-    for name in ("runs.csv", "sweep.json"):
-        if not (d / name).is_file():
-            raise ReadError(f"{d}: no {name}; not a sweep directory (flume sweep writes it)")
-    try:
-        sweep = json.loads((d / "sweep.json").read_text(encoding="utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise ReadError(f"{d / 'sweep.json'}: not JSON ({exc}); flume sweep writes it") from None
-    missing = [k for k in SWEEP_JSON_KEYS if not isinstance(sweep, dict) or k not in sweep]
-    if missing:
-        raise ReadError(f"{d / 'sweep.json'}: not a sweep's facts (no {', '.join(missing)})")
-    try:
-        runs = pd.read_csv(d / "runs.csv", encoding="utf-8")
-    except pd.errors.EmptyDataError:
-        raise ReadError(f"{d / 'runs.csv'}: empty (a finished sweep writes its rows there)") from None
-    except (UnicodeDecodeError, pd.errors.ParserError) as exc:
-        raise ReadError(f"{d / 'runs.csv'}: not a CSV table ({str(exc).splitlines()[0]})") from None
-    check_rows(runs, d / "runs.csv", ["case", *sweep["varied"], "seed", "shape"])
-    return runs, sweep
-
-
-# what design_chart reads of sweep.json
-SWEEP_JSON_KEYS = ("sweep_file", "pad", "varied", "sensor", "model", "shape")

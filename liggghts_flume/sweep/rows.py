@@ -21,54 +21,12 @@ from pathlib import Path
 
 import numpy as np
 
+from postproc.sweep_table import ROW_COLUMNS
+
 from ..design_formulas import HUNGR_1984_ALPHA, KWAN_2012_ALPHA, hydrodynamic_force_from_flux_N
 
-DESIGN_LOAD_COLUMNS = ("wall_force_5ms_peak_N", "wall_force_20ms_peak_N")   # since 2026-12-22
 FLOW_WINDOW_M = 0.10          # about two stone diameters of the paper's clusters (d_eq 4-6 cm)
 AVERAGE_WINDOW_S = 0.05       # the DEM wall force averaged over this, for the formula's side
-ROW_COLUMNS = [
-    "sensed_peak_N", "raw_peak_N", "wall_force_50ms_peak_N", "wall_force_5ms_peak_N",
-    "wall_force_20ms_peak_N", "impulse_Ns", "first_impact_s",
-    "ke_at_toe_J", "stones_reaching_wall", "n_stones", "cluster_mass_kg",
-    "approach_speed_median_m_s", "flow_mass_per_length_kg_m", "flow_speed_m_s",
-    "flow_depth_m", "flow_bulk_density_kg_m3", "formula_hungr1984_N", "formula_kwan2012_N",
-    "sensor", "wallclock_s", "created_utc", "run_dir"]
-
-
-# forces a row must hold as finite, non-negative numbers: what the chart draws
-FORCE_COLUMNS = ("sensed_peak_N", "raw_peak_N", "wall_force_50ms_peak_N", *DESIGN_LOAD_COLUMNS)
-
-
-def check_rows(runs, path, key_columns=()) -> None:
-    """A runs.csv as a sweep writes it, or a ReadError naming the file, the column and the
-    first bad row: every column present, every force finite and >= 0 (a pad reads no
-    negative force, and a NaN row would drop out of a mean silently)."""
-    from ..errors import ReadError
-
-    missing = [c for c in (*key_columns, *ROW_COLUMNS) if c not in runs.columns]
-    if missing and set(missing) <= set(DESIGN_LOAD_COLUMNS):
-        raise ReadError(f"{path}: a sweep read before the design loads (no column "
-                        f"{', '.join(missing)}): run its flume sweep again, which re-reads the "
-                        "finished runs without running them")
-    if missing:
-        raise ReadError(f"{path}: not a sweep's runs.csv (no column {', '.join(missing[:3])}"
-                        + (" ..." if len(missing) > 3 else "") + ")")
-    for col in FORCE_COLUMNS:
-        v = np.asarray(runs[col].to_numpy(), dtype=float) if runs[col].dtype != object else \
-            np.array([_to_float(x) for x in runs[col]])
-        bad = np.flatnonzero(~(np.isfinite(v) & (v >= 0)))
-        if bad.size:
-            i = int(bad[0])
-            raise ReadError(f"{path}: row {i + 1} (run {runs['run_dir'].iloc[i]}) has "
-                            f"{col}={runs[col].iloc[i]!r}: a force is a finite number >= 0 N "
-                            f"({bad.size} such row(s); re-make the table with flume sweep)")
-
-
-def _to_float(x) -> float:
-    try:
-        return float(x)
-    except (TypeError, ValueError):
-        return float("nan")
 
 
 def moving_average_peak(t_s: np.ndarray, force_N: np.ndarray, window_s: float) -> float:
