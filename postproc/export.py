@@ -28,6 +28,7 @@ import numpy as np
 
 from liggghts_flume.errors import FlumeInputError, ReadError, check_int
 
+from .pad_response import WALL_CAPACITY_PA
 from .run import FlumeRunResult
 from .sensor import TactileSensor
 
@@ -197,7 +198,7 @@ def export_run(run_dir: Path | str, out: Path | str | None = None, *, every: int
     paths = {"stones": _pvd(out / "stones.pvd", stones),
              "meshes": _pvd(out / "meshes.pvd", meshes),
              "pads": _pvd(out / "pads.pvd", pad_entries)}
-    (out / "view.py").write_text(VIEW_PY)
+    (out / "view.py").write_text(VIEW_PY.replace("WALL_CAPACITY_PA", f"{WALL_CAPACITY_PA:g}"))
     size = sum(p.stat().st_size for p in out.rglob("*") if p.is_file())
     info = {"frames": int(times.size), "t_first_s": float(times[0]), "t_last_s": float(times[-1]),
             "door_angle_last_deg": door_angle_deg(float(times[-1])), "bytes": int(size),
@@ -211,6 +212,7 @@ def export_run(run_dir: Path | str, out: Path | str | None = None, *, every: int
     return info
 
 
+# the colour scale of the pads' pressure ends at the wall pads' rated capacity
 VIEW_PY = '''"""Open this run in ParaView: pvpython view.py [--time T] [--screenshot FILE.png]
 (or paraview --script=view.py).  Stones as spheres coloured by speed, the flume's meshes with
 the door turning, the tactile pads coloured by sensed pressure; time in s after the door opens."""
@@ -250,7 +252,7 @@ pads = OpenDataFile(os.path.join(here, "pads.pvd"))
 pd_ = Show(pads, view)
 ColorBy(pd_, ("CELLS", "pressure_Pa"))
 pressure = GetColorTransferFunction("pressure_Pa")
-pressure.RescaleTransferFunction(0.0, 345e3)
+pressure.RescaleTransferFunction(0.0, WALL_CAPACITY_PA)
 pd_.SetScalarBarVisibility(view, True)
 
 for lut, title in ((speed, "stone speed (m/s)"), (pressure, "pad pressure (Pa)")):

@@ -32,6 +32,10 @@ from scipy.signal import lfilter
 from liggghts_flume.errors import FlumeInputError, check_choice, check_positive
 
 FRAMES = ("integrate", "scan")
+# the cells' rated capacities, the one home of these numbers (the paper's "Instrumented
+# Wall" section: 345 kPa pads on the wall, 138 kPa on the landing area)
+WALL_CAPACITY_PA = 345e3
+BASE_CAPACITY_PA = 138e3
 
 
 def check_frame(frame: str) -> str:
@@ -78,7 +82,7 @@ class PadModel:
     rate_hz: float = 100.0
     window_s: float = 0.01              # integrate only
     response_time_s: float = 0.0
-    capacity_pa: float = 345e3
+    capacity_pa: float = WALL_CAPACITY_PA
 
     def __post_init__(self):
         check_frame(self.frame)

@@ -25,8 +25,7 @@ import numpy as np
 
 from liggghts_flume.errors import FlumeInputError, check_positive
 
-WALL_CAPACITY_PA = 345e3   # paper: wall pads
-BASE_CAPACITY_PA = 138e3   # paper: landing-area pads
+from .pad_response import BASE_CAPACITY_PA, WALL_CAPACITY_PA
 
 
 @dataclass(frozen=True)
