@@ -16,6 +16,8 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from postproc.pad_response import BASE_CAPACITY_PA, WALL_CAPACITY_PA
+
 from .constants import MAX_FORCE_RATE_HZ, MAX_RUN_S
 from .contact import SURFACES, ContactModel
 from .paths import data_path
@@ -23,8 +25,6 @@ from .errors import (FlumeInputError, ReadError, check_choice, check_name, check
                      check_range)
 
 MODEL_DIR = data_path("models")
-WALL_CAPACITY_PA = 345e3          # the paper's wall pads
-BASE_CAPACITY_PA = 138e3          # the paper's landing pads
 MIN_RATE_HZ = 1.0 / MAX_RUN_S     # at least one frame in the longest run allowed
 # the contact fields a model file may set: the flume surface's and each surface's own
 CONTACT_KEYS = ("wall_friction", "wall_restitution", "rolling_friction",
@@ -52,6 +52,10 @@ class PadSettings:
         check_range("response_time_s", self.response_time_s, 0.0, 10.0, unit="s")
         check_positive("wall_capacity_pa", self.wall_capacity_pa, "Pa")
         check_positive("base_capacity_pa", self.base_capacity_pa, "Pa")
+
+    def replace(self, **changes) -> "PadSettings":
+        """These pads with ``changes`` (validated again)."""
+        return dataclasses.replace(self, **changes)
 
     def check_run(self, control) -> None:
         """FlumeInputError unless these pads can read a run of ``control`` (a RunControl):

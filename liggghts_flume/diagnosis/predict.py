@@ -29,7 +29,6 @@ LOCATION_PAD = {"wall": "wall_pad", "base": "base_pad_wall"}
 def observe(run_dir: Path | str, sensors: Sequence[SensorSettings]) -> list[dict]:
     """Sensed peaks of one run for each sensor model: [{"wall": N, "base": N or nan}, ...]."""
     from postproc.run import FlumeRunResult
-    from postproc.sensor import TactileSensor
 
     result = FlumeRunResult(run_dir)
     out = []
@@ -39,10 +38,7 @@ def observe(run_dir: Path | str, sensors: Sequence[SensorSettings]) -> list[dict
             if pad not in result.pads:
                 row[loc] = math.nan
                 continue
-            cap = s.wall_capacity_pa if loc == "wall" else s.base_capacity_pa
-            sensor = TactileSensor(capacity_pa=cap, sampling_rate_hz=s.sampling_rate_hz,
-                                   window_s=s.window_s)
-            row[loc] = float(result.sense(pad, sensor).peak_N)
+            row[loc] = float(result.sense(pad, s.sensor(loc)).peak_N)
         out.append(row)
     return out
 

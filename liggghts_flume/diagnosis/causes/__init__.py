@@ -14,26 +14,18 @@ from __future__ import annotations
 
 import importlib
 import math
-from dataclasses import dataclass, fields, replace
+from dataclasses import fields, replace
 from typing import ClassVar
 
-from postproc.sensor import BASE_CAPACITY_PA, WALL_CAPACITY_PA
+from postproc.pad_response import BASE_CAPACITY_PA, WALL_CAPACITY_PA  # noqa: F401  (causes' use)
 
 from ...errors import FlumeInputError, check_range
+from ...models import PadSettings
 from ...scenario import Scenario
 
-
-@dataclass(frozen=True)
-class SensorSettings:
-    """The pad model applied to a finished run (see postproc.sensor.TactileSensor)."""
-
-    window_s: float = 0.01                  # averaging window of a frame (assumption: 10 ms)
-    sampling_rate_hz: float = 100.0         # frame rate (assumption, paper silent)
-    wall_capacity_pa: float = WALL_CAPACITY_PA
-    base_capacity_pa: float = BASE_CAPACITY_PA
-
-    def replace(self, **changes) -> "SensorSettings":
-        return replace(self, **changes)
+# The pads a cause changes are the model files' pads (one pad model: models.PadSettings; the
+# name is kept for the diagnosis API).
+SensorSettings = PadSettings
 
 
 class Cause:
@@ -58,9 +50,12 @@ class Cause:
     def check(self, value):
         """``value`` if allowed, else FlumeInputError naming the cause and its range."""
         if self.kind == "categorical":
-            if value not in self.categories:
-                raise FlumeInputError(self.name, value, f"one of {', '.join(self.categories)}")
-            return value
+            # a category as given or as typed on a command line ("24" for the integer 24)
+            for c in self.categories:
+                if value == c or str(value) == str(c):
+                    return c
+            raise FlumeInputError(self.name, value,
+                                  f"one of {', '.join(map(str, self.categories))}")
         return check_range(self.name, value, self.lo, self.hi)
 
     def grid(self, scenario: Scenario, sensors: SensorSettings, points=None) -> list:
@@ -133,7 +128,7 @@ def register(cls):
 
 _MODULES = ("shape", "rolling_friction", "friction", "restitution", "bed", "runout_friction",
             "runout_restitution", "wall_pad_stiffness", "wall_pad_restitution",
-            "recalibrated_choice", "sensor_window",
+            "recalibrated_choice", "sensor_window", "sensor_scan_rate", "sensor_response_time",
             "sensor_capacity", "surfaces")
 for _m in _MODULES:
     importlib.import_module(f"{__name__}.{_m}")
