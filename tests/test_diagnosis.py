@@ -78,6 +78,46 @@ def test_a_cause_changes_the_scenario_or_the_sensor_only():
     assert c.wall_capacity_pa == 100e3 and c.base_capacity_pa == pytest.approx(40e3)
 
 
+def test_every_registered_cause_can_be_planted_and_changes_what_it_names():
+    """``flume synthesize --effect NAME=VALUE`` takes every cause of the registry, pad causes
+    included (issue 28): the value parses and is checked, and planting it changes the
+    scenario (a run cause) or the pads (a pad cause), never neither."""
+    sc = get_scenario("small")
+    s = sc.scenario("C1", 45.0, 0.25, 1)
+    for name, cause in REGISTRY.items():
+        if cause.kind == "categorical":
+            value = next(v for v in cause.categories if v != cause.baseline(sc.base, sc.sensors))
+        else:
+            base = cause.baseline(sc.base, sc.sensors)
+            value = cause.hi if not math.isclose(base, cause.hi) else cause.lo
+        planted = parse_effects([f"{name}={value}"])
+        assert list(planted) == [name], planted
+        x = s
+        try:
+            run = cause.apply_run(x, planted[name])
+        except FlumeInputError as err:     # a choice calibrated for clumps only says so
+            assert "calibrated for clumps" in str(err), (name, err)
+            x = get_cause("shape").apply_run(s, "clumps")
+            run = cause.apply_run(x, planted[name])
+        pads = cause.apply_sensor(sc.sensors, planted[name])
+        assert (run != x) != (pads != sc.sensors), (name, value)
+        assert (run != x) == cause.needs_runs, name
+
+
+def test_a_scan_or_a_lag_planted_on_the_pads_is_the_model_files_pad():
+    """The pad causes change the one pad model (models.PadSettings), which reads a run."""
+    from liggghts_flume.models import PadSettings
+
+    sc = get_scenario("small")
+    scan = get_cause("sensor_scan_rate").apply_sensor(sc.sensors, 20.0)
+    assert isinstance(scan, PadSettings) and (scan.frame, scan.rate_hz) == ("scan", 20.0)
+    assert scan.sensor("wall").frame == "scan" and scan.sensor("wall").sampling_rate_hz == 20.0
+    lag = get_cause("sensor_response_time").apply_sensor(sc.sensors, 0.003)
+    assert lag.response_time_s == 0.003 and lag.frame == "integrate"
+    with pytest.raises(FlumeInputError, match="sensor_scan_rate"):
+        parse_effects(["sensor_scan_rate=5000"])
+
+
 def test_a_scenario_can_name_the_values_it_tries():
     small, paper = get_scenario("small"), get_scenario("paper")
     rf = get_cause("rolling_friction")
