@@ -145,6 +145,22 @@ def write_report(report: dict, cells: pd.DataFrame, preds: dict, ranking: list[d
         f"- Largest residual: {report['pattern']['largest']['cell']} "
         f"(z = {report['pattern']['largest']['z']:.2f}).",
         "",
+        "## What this scenario can see (before any fit)",
+        "",
+        "Each cause's largest effect over the values tried: RMS over the cells of (its "
+        "prediction - the baseline's) in standard errors of a cell's measured mean; a run "
+        "cause's variant packings add the noise floor, taken off in quadrature.",
+        "",
+        "| cause | largest effect (SE) | at | noise floor (SE) | cells beyond 2 SE | visible |",
+        "|---|---|---|---|---|---|",
+        *[f"| {c} | {pw['effect_se']:.2f} | {_fmt(pw['at'])} | {pw['noise_floor_se']:.2f} | "
+          f"{pw['cells_above_2se']} | {'yes' if pw['visible'] else '**no**'} |"
+          for c, pw in report.get("power", {}).items()],
+        "",
+        *([f"This scenario cannot see {', '.join(report['cannot_see'])}: no value tried moves "
+           f"the cells by {report['power_bar_se']:g} SE (RMS) above the noise floor, so their "
+           "absence from the verdict says nothing about them.", ""]
+          if report.get("cannot_see") else []),
         "## Candidate causes (best first, by held-out error)",
         "",
         "| cause | estimate | 95 % CI | held-out log-RMSE | AIC | LRT p | needs runs |",

@@ -374,3 +374,33 @@ def test_a_recalibrated_variant_carries_its_heap_calibration_and_whether_it_hit_
             assert got["repose_deg"] == want["simulated_repose_deg"]
             assert got["within_tolerance"] == want.get("within_tolerance")
     assert heap_calibration("rolling_model", "nosuch", "clumps", baseline=False) is None
+
+
+def test_a_scenario_states_what_it_can_see_before_fitting():
+    """The power of a cause: its largest effect on the cells in SE of a measured cell mean; a
+    run cause's variant packings add a noise floor that is taken off before it counts."""
+    from liggghts_flume.diagnosis.power import MIN_VISIBLE_SE, cause_power, unseen
+    from liggghts_flume.diagnosis.stats import Data, Predictions
+
+    data = Data(np.zeros(4), np.full(4, 3.0), 0.09, 0.04, np.array([0, 0, 1, 1]))
+    se = math.sqrt(0.09 / 3)
+
+    def pred(shift, n_variant):
+        return Predictions("c", "continuous", [0.1, 0.2, 0.4],
+                           [np.zeros(4), np.zeros(4), np.full(4, shift)],
+                           [np.full(4, n_variant), np.full(4, 3.0), np.full(4, n_variant)],
+                           baseline_index=1)
+
+    strong = cause_power(pred(0.5, 3.0), data, needs_runs=False)
+    assert strong["effect_se"] == pytest.approx(0.5 / se) and strong["at"] == 0.4
+    assert strong["noise_floor_se"] == 0.0 and strong["visible"] and strong["cells_above_2se"] == 4
+    weak = cause_power(pred(0.1, 3.0), data, needs_runs=False)
+    assert weak["effect_se"] == pytest.approx(0.1 / se) and not weak["visible"]
+    # 0.35 in log is 2.02 SE, but one variant packing a value against three baseline ones
+    # brings sqrt(0.04 (1 + 1/3)) / se = 1.33 SE of packing scatter: 1.52 SE above it
+    run = cause_power(pred(0.35, 1.0), data, needs_runs=True)
+    assert run["effect_se"] > MIN_VISIBLE_SE and not run["visible"]
+    assert run["noise_floor_se"] == pytest.approx(math.sqrt(0.04 * (1 + 1 / 3)) / se)
+    assert run["effect_above_noise_se"] == pytest.approx(
+        math.sqrt((0.35 / se) ** 2 - run["noise_floor_se"] ** 2))
+    assert unseen({"a": strong, "b": weak, "c": run}) == ["b", "c"]

@@ -75,5 +75,7 @@ def cmd_diagnose(a) -> int:
           f"best cause: {rep['best_cause']}"
           + (f" = {rep['ranking'][0]['estimate']}" if rep["best_cause"] else "")
           + (f"; gain {g['before'] - g['after']:.3f} in {g['metric']}" if g else "")
+          + (f"\nthis scenario cannot see: {', '.join(rep['cannot_see'])} (no value tried moves "
+             f"the cells by {rep['power_bar_se']:g} SE)" if rep.get("cannot_see") else "")
           + f"\nreport: {Path(a.out) / 'report.md'}")
     return 0

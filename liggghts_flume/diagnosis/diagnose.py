@@ -20,6 +20,7 @@ import pandas as pd
 from ..errors import ReadError
 from . import stats
 from .causes import get_cause
+from .power import MIN_VISIBLE_SE, cause_power, unseen
 from .predict import run_and_observe
 from .scenarios import DiagnosisScenario, get_scenario
 
@@ -167,6 +168,10 @@ def diagnose(measured_path, scenario: str | DiagnosisScenario = "small", *,
                                           getattr(c, "log_scale", False),
                                           values.index(base_v))
 
+    # --- what the scenario can see, before any fit ---------------------------------------
+    power = {c.name: cause_power(preds[c.name], data, needs_runs=c.needs_runs)
+             for c in cause_objs}
+
     # --- what is wrong -------------------------------------------------------------------
     disc = stats.discrepancy(data, baseline)
     detected = bool(disc["p_value"] < SIGNIFICANCE)
@@ -220,6 +225,7 @@ def diagnose(measured_path, scenario: str | DiagnosisScenario = "small", *,
                         "baseline_seeds": list(sc.seeds), "variant_seeds": list(sc.variant_seeds)},
         "baseline_aic": chi2_0, "baseline_heldout_rmse": base_heldout_rms,
         "pattern": pattern(cells),
+        "power": power, "power_bar_se": MIN_VISIBLE_SE, "cannot_see": unseen(power),
         "ranking": [{k: v for k, v in r.items() if k != "profile"} for r in ranking],
         "best_cause": best, "gain": gain,
         "causes": [c.describe() for c in cause_objs],
