@@ -9,7 +9,7 @@ STAMP   := $(VENV)/.installed
 SUDO    := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 APT     := DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get
 
-.PHONY: calibrate-clumps campaign-rounded screen false-inclusion recalibrate install system-deps demo worked-example test test-package test-diagnosis test-slow meshes calibrate bench bench-campaign campaign campaign-small campaign-extended diagnose diagnose-rerun diagnose-round1 diagnose-small clean distclean
+.PHONY: calibrate-clumps campaign-rounded campaign-faceted screen false-inclusion recalibrate install system-deps demo worked-example test test-package test-diagnosis test-slow meshes calibrate bench bench-campaign campaign campaign-small campaign-extended diagnose diagnose-rerun diagnose-round1 diagnose-small clean distclean
 
 ## system-deps: LIGGGHTS (Debian's liggghts) and the GL/EGL libraries off-screen pyvista needs;
 ##              liggghts recommends paraview, whose pvpython renders need xvfb: it comes with
@@ -128,6 +128,11 @@ campaign: install
 ##                   rolling friction 0.61) -> results/campaign-rounded-v1/
 campaign-rounded: install
 	$(FLUME) campaign --stone-shape rounded-v1 --out results/campaign-rounded-v1
+
+## campaign-faceted: the same grid with the faceted-v1 clumps (issue 26: 10-vertex faceted stones, 24
+##                   spheres, inputs/calibrated-faceted-v1.toml) -> results/campaign-faceted-v1/
+campaign-faceted: install
+	$(FLUME) campaign --stone-shape faceted-v1 --out results/campaign-faceted-v1
 
 ## campaign-extended: the same grid with the adopted model (inputs/models/extended-v2.toml)
 campaign-extended: install

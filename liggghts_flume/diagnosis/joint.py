@@ -43,6 +43,7 @@ from ..contact import SURFACES
 from ..errors import FlumeInputError
 from ..scoring import log_force
 from . import features as F
+from .causes import features_columns
 from .stats import rms  # noqa: F401  (one RMS of log residuals for both rounds)
 
 CHI2_95 = 3.841          # chi^2(1) 95 % quantile: where a profile likelihood "closes"
@@ -232,14 +233,11 @@ def build(measured_cells: pd.DataFrame, features: pd.DataFrame, *, s2_lab: float
     return data
 
 
-# run-cause inputs (features columns) and the causes that vary them
-RUN_AXIS_CAUSE = {"wall_friction": "friction", "wall_restitution": "restitution",
-                  "rolling_friction": "rolling_friction",
-                  **{f"{srf}_friction": f"{srf}_friction" for srf in SURFACES},
-                  **{f"{srf}_restitution": f"{srf}_restitution" for srf in SURFACES},
-                  **{f"{srf}_modulus_ratio": f"{srf}_stiffness" for srf in SURFACES},
-                  "normal_law": "contact_law", "rolling_model": "rolling_model",
-                  "spheres_per_clump": "clump_resolution",
+# run-cause inputs (features columns) and the causes that vary them: each registered cause
+# declares its column (causes.Cause.features_column); the two model choices below are joint
+# fits' axes with no registered cause (no synthesize plants them: a stiffness mapping or a
+# stone shape is a whole calibrated model, features.MODEL_COLUMNS)
+RUN_AXIS_CAUSE = {**features_columns(),
                   "stiffness_mapping": "stiffness_mapping", "stone_shape": "stone_shape"}
 CAUSE_COLUMN = {v: k for k, v in RUN_AXIS_CAUSE.items()}
 # run causes whose values are choices (each with its own calibration): the fits try their

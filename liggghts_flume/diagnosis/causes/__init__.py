@@ -41,6 +41,9 @@ class Cause:
     log_scale: ClassVar[bool] = False         # interpolate and search in log(parameter)
     grid_points: ClassVar[int] = 3            # values tried (with the baseline's) when fitting
     categories: ClassVar[tuple[str, ...]] = ()
+    # the features column (diagnosis/features.py) a run cause's variant runs differ in; "" for
+    # a cause the features table does not hold as a run input (a pad cause reads finished runs)
+    features_column: ClassVar[str] = ""
 
     # --- values ------------------------------------------------------------------------
     def baseline(self, scenario: Scenario, sensors: SensorSettings):
@@ -103,6 +106,11 @@ class ContactCause(Cause):
     contact_field: ClassVar[str]
     baseline_property: ClassVar[str]
 
+    @property
+    def features_column(self) -> str:
+        # the features table holds a run's contact inputs under the ContactModel's names
+        return self.contact_field
+
     def baseline(self, scenario, sensors):
         return float(getattr(scenario.contact_model, self.baseline_property))
 
@@ -144,6 +152,11 @@ def contact_changes(name: str, value) -> dict:
     changed = cause.apply_run(Scenario(), value).contact_model
     return {f.name: getattr(changed, f.name) for f in fields(changed)
             if getattr(changed, f.name) != getattr(base, f.name)}
+
+
+def features_columns() -> dict[str, str]:
+    """{features column: the registered run cause that varies it}."""
+    return {c.features_column: n for n, c in REGISTRY.items() if c.features_column}
 
 
 def get_cause(name: str) -> Cause:

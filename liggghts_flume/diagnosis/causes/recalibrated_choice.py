@@ -25,6 +25,7 @@ class RecalibratedChoice(Cause):
 @register
 class ContactLaw(RecalibratedChoice):
     name = "contact_law"
+    features_column = "normal_law"
     meaning = "normal contact law: LIGGGHTS hooke (linear, the paper's) or hertz"
     parameter = "law (category)"
     categories = ("hooke", "hertz")
@@ -34,6 +35,7 @@ class ContactLaw(RecalibratedChoice):
 @register
 class ClumpResolution(RecalibratedChoice):
     name = "clump_resolution"
+    features_column = "spheres_per_clump"
     meaning = "spheres per clump template (the rock meshes' fidelity), clumps only"
     parameter = "spheres per clump (category)"
     categories = (12, 24, 48)
@@ -43,6 +45,7 @@ class ClumpResolution(RecalibratedChoice):
 @register
 class RollingModel(RecalibratedChoice):
     name = "rolling_model"
+    features_column = "rolling_model"
     meaning = "rolling-resistance model with its calibrated coefficient (epsd2, epsd3, cdt)"
     parameter = "model (category)"
     categories = ("epsd2", "epsd3", "cdt")
