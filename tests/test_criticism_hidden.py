@@ -212,7 +212,8 @@ def test_a_planted_scan_rate_is_found(store, tmp_path):
 # (28184 at 1.72 SE: a scan led, held back as not separated from the restitution).  The bar
 # sits above every miss and at the lowest draw that was kept; the effect grows with the
 # restitution, ~2 SE at 0.42 (docs/criticism.md, Round 7).
-MIN_LANDING_EFFECT_SE = 2.0
+# One bar for the test and for the report's "this scenario cannot see" (diagnosis/power.py).
+from liggghts_flume.diagnosis.power import MIN_VISIBLE_SE as MIN_LANDING_EFFECT_SE  # noqa: E402
 # The estimate is interpolated between the variants' values (0.186, 0.33, 0.6); measured
 # estimates fell 0.02-0.08 below the planted value.
 LANDING_ESTIMATE_TOLERANCE = 0.15

@@ -39,7 +39,6 @@ import numpy as np
 import pandas as pd
 from scipy.interpolate import RegularGridInterpolator
 
-from ..contact import SURFACES
 from ..errors import FlumeInputError
 from ..scoring import log_force
 from . import features as F
