@@ -37,3 +37,14 @@ def pytest_collection_modifyitems(config, items):
 def _no_solver_outside_the_liggghts_tier(request, monkeypatch):
     if request.node.get_closest_marker("liggghts") is None:
         monkeypatch.setenv("LIGGGHTS_BINARY", NOWHERE)
+
+
+def pytest_terminal_summary(terminalreporter):
+    """Every fresh seed drawn (tests/seeds.py), so a passing run's draws are on record too."""
+    from tests.seeds import DRAWN
+
+    if not DRAWN:
+        return
+    terminalreporter.section("fresh seeds drawn (FLUME_REPLAY_SEED=<seed> replays a draw)")
+    for test, seed in DRAWN:
+        terminalreporter.write_line(f"{seed:>7d}  {test}")

@@ -41,6 +41,8 @@ from liggghts_flume.diagnosis.variants import ensure_runs
 from postproc.pad_response import PadModel, PadSignal
 from postproc.run import FlumeRunResult
 
+from .seeds import fresh_seed
+
 pytestmark = [pytest.mark.liggghts, pytest.mark.diagnosis,
               pytest.mark.skipif(shutil.which("liggghts") is None,
                                  reason="LIGGGHTS not installed (make system-deps)")]
@@ -48,10 +50,7 @@ pytestmark = [pytest.mark.liggghts, pytest.mark.diagnosis,
 
 def _seed() -> int:
     """A fresh seed, or the one to replay (``FLUME_REPLAY_SEED=<printed seed>``)."""
-    import os
-
-    replay = os.environ.get("FLUME_REPLAY_SEED")
-    return int(replay) if replay else random.SystemRandom().randrange(10 ** 5)
+    return fresh_seed(10 ** 5)
 
 
 @pytest.fixture(scope="module")

@@ -23,6 +23,8 @@ from liggghts_flume.diagnosis import (REGISTRY, diagnose, get_cause, get_scenari
 from liggghts_flume.diagnosis import stats
 from liggghts_flume.errors import FlumeInputError, ReadError
 
+from .seeds import fresh_seed
+
 REPO = Path(__file__).resolve().parent.parent
 needs_liggghts = [pytest.mark.liggghts, pytest.mark.diagnosis,
                   pytest.mark.skipif(shutil.which("liggghts") is None,
@@ -238,9 +240,7 @@ def close_enough(cause: str, estimate: float, truth: float) -> bool:
 def hidden_value(cause: str) -> tuple[float, int]:
     """A value drawn from ``cause``'s range with a fresh seed (3 significant digits), and the
     seed; ``FLUME_REPLAY_SEED=<printed seed>`` replays a draw."""
-    import os
-
-    seed = int(os.environ.get("FLUME_REPLAY_SEED") or random.SystemRandom().randrange(10 ** 6))
+    seed = fresh_seed()
     lo, hi, log = HIDDEN[cause]
     draw = random.Random(seed)
     v = math.exp(draw.uniform(math.log(lo), math.log(hi))) if log else draw.uniform(lo, hi)

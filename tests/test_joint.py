@@ -8,7 +8,6 @@ cause when nothing is planted.
 """
 
 import math
-import os
 import random
 
 import numpy as np
@@ -19,6 +18,8 @@ from liggghts_flume.diagnosis import features as F
 from liggghts_flume.diagnosis import joint
 from liggghts_flume.diagnosis.round2 import measured_cells
 from liggghts_flume.errors import FlumeInputError
+
+from .seeds import fresh_seed
 
 CONFIGS = [(c, a, o) for c in ("C1", "C2") for a in (30.0, 45.0, 60.0)
            for o in (0.0, 0.25, 0.40, 0.60)]
@@ -141,7 +142,7 @@ def _detectable_pair(seed):
 
 
 def test_a_planted_window_and_capacity_are_both_selected_with_intervals_that_hold_them(tmp_path):
-    seed = random.SystemRandom().randrange(10 ** 6)
+    seed = fresh_seed()
     planted, effects, data_seed = _detectable_pair(seed)
     print(f"replay: seed {seed} (data seed {data_seed}), planted {planted}, effects in log "
           f"{effects}")
@@ -159,7 +160,7 @@ def test_a_planted_window_and_capacity_are_both_selected_with_intervals_that_hol
 
 
 def test_nothing_is_selected_when_the_baseline_is_right(tmp_path):
-    seed = random.SystemRandom().randrange(10 ** 6)
+    seed = fresh_seed()
     print(f"replay: seed {seed}")
     data = _data({}, seed, tmp_path)
     sel = joint.forward_selection(data, ["sensor_window", "sensor_capacity"], seed=seed)
@@ -215,7 +216,7 @@ def _planted_choice(tmp_path, label, **variant):
     """A fresh seed, a planted pad window and the cell data of a re-calibrated choice's
     variant runs (``variant``: ``_with_law_variant``'s options) measured with that window.
     ``FLUME_REPLAY_SEED=<printed seed>`` replays a run."""
-    seed = int(os.environ.get("FLUME_REPLAY_SEED") or random.SystemRandom().randrange(10 ** 6))
+    seed = fresh_seed()
     rng = np.random.default_rng(seed)
     planted = {"sensor_window": math.exp(random.Random(seed).uniform(math.log(0.03),
                                                                       math.log(0.3)))}
@@ -264,7 +265,7 @@ def test_the_criticism_of_clumps_only_runs_selects_with_clumps(tmp_path):
     baseline and selection take the clumps, and a planted window is found."""
     from liggghts_flume.diagnosis.round2 import criticize
 
-    seed = random.SystemRandom().randrange(10 ** 6)
+    seed = fresh_seed()
     rng = np.random.default_rng(seed)
     window = math.exp(random.Random(seed).uniform(math.log(0.03), math.log(0.3)))
     print(f"replay: seed {seed}, sensor_window {window}")
@@ -329,9 +330,7 @@ def test_a_planted_run_cause_and_a_pad_window_are_both_selected(tmp_path):
     mimicked most; window 0.127 s for 0.068, friction gain 0.044 [-0.006, 0.091]); with a
     2 SE bar on the part not mimicked 1 of 40 (seed 160953: 0.364 against 0.346, the friction
     estimated 0.76 [0.66, 0.92] for 0.89 but its gain 0.051 [-0.040, 0.136]).  ``FLUME_REPLAY_SEED=<printed seed>`` replays a run."""
-    import os
-
-    seed = int(os.environ.get("FLUME_REPLAY_SEED") or random.SystemRandom().randrange(10 ** 6))
+    seed = fresh_seed()
     draw, rng = random.Random(seed), np.random.default_rng(seed)
     se = LAB_LOG_SD / math.sqrt(LAB_TESTS)
     t = _truth(rng, len(_cells()))
@@ -447,7 +446,7 @@ def test_a_cause_that_gains_under_one_held_out_scheme_only_is_not_kept(tmp_path)
     baseline): fitted on one cluster it predicts the other (both have 30 deg cells), so held
     out by cluster it gains; fitted on two angles it does not predict the third.  A cause is
     kept only if it gains under both schemes, so nothing is selected."""
-    seed = int(os.environ.get("FLUME_REPLAY_SEED") or random.SystemRandom().randrange(10 ** 6))
+    seed = fresh_seed()
     rng = np.random.default_rng(seed)
     window = math.exp(random.Random(seed).uniform(math.log(0.08), math.log(0.2)))
     print(f"replay: seed {seed}, window {window} in the 30 deg cells only")
