@@ -8,8 +8,9 @@ Usage (from the repository root)::
         faceted-v1=results/campaign-faceted-v1-seed1 rounded-v1=results/campaign-rounded-v1
 
 Writes OUT.csv/.json (postproc.compare_campaigns: log-RMSE overall, by angle and location; at
-30 deg the log-RMSE, mean log ratio and the set-back walls no stone reaches) and each
-campaign's re-made summary in OUT-<name>/summary.csv.
+30 deg the log-RMSE, mean log ratio and the set-back walls no stone reaches), each
+campaign's re-made summary in OUT-<name>/summary.csv, and OUT-cells.csv: every measured cell,
+the lab against each campaign's clumps and the first campaign's spheres.
 """
 
 from __future__ import annotations
@@ -22,6 +23,24 @@ import pandas as pd
 
 from liggghts_flume.campaign.results import summarize
 from postproc.compare_campaigns import compare
+
+
+def cells(dirs: dict[str, Path]) -> pd.DataFrame:
+    """The measured cells of Tables 2-3, lab against each campaign's clumps (mean and SD over
+    its seeds) and the first campaign's spheres (the sphere runs' keys hold no stone shape)."""
+    k = ["cluster", "angle_deg", "offset_m", "location"]
+    table = None
+    for i, (name, d) in enumerate(dirs.items()):
+        s = pd.read_csv(d / "summary.csv")
+        c = s[s["shape"] == "clumps"][k + ["measured_mean_N", "sim_mean_N", "sim_sd_N"]].rename(
+            columns={"sim_mean_N": f"{name}_clumps_N", "sim_sd_N": f"{name}_clumps_sd_N"})
+        if table is None:
+            sp = s[s["shape"] == "spheres"][k + ["sim_mean_N", "sim_sd_N"]].rename(
+                columns={"sim_mean_N": "spheres_N", "sim_sd_N": "spheres_sd_N"})
+            table = c.merge(sp, on=k, how="outer")
+        else:
+            table = table.merge(c.drop(columns="measured_mean_N"), on=k, how="outer")
+    return table.dropna(subset=["measured_mean_N"]).sort_values(k).reset_index(drop=True)
 
 
 def main() -> None:
@@ -42,6 +61,7 @@ def main() -> None:
         sd.mkdir(parents=True, exist_ok=True)
         summarize(runs).to_csv(sd / "summary.csv", index=False)
         dirs[name] = sd
+    cells(dirs).to_csv(out.parent / f"{out.name}-cells.csv", index=False, float_format="%.4g")
     t = compare(dirs)
     t.insert(2, "seeds", "all" if seeds is None else ",".join(map(str, sorted(seeds))))
     t.to_csv(out.with_suffix(".csv"), index=False, float_format="%.4g")
