@@ -85,6 +85,10 @@ def resolve_stone_shape(value) -> StoneShape:
     """A StoneShape from itself, a preset name (``STONE_SHAPE_FILES``) or a table of fields."""
     if isinstance(value, str):
         return stone_shape_preset(value)
+    if isinstance(value, dict) and value.get("style") == "rounded-v1" and "vertices" not in value:
+        # a smooth stone has no vertex count, and TOML no None: the field is absent in a file
+        # (scenario_file.canonical_toml), not the faceted stones' default
+        value = {**value, "vertices": None}
     return _stone_shape(value)
 
 

@@ -1,8 +1,10 @@
 """Named, versioned models: the calibrated baseline and the extensions a criticism adopted.
 
-A model is what a run is given on top of a Scenario's calibrated contact: changes to the
-contact (run causes, e.g. the run-out floor's friction) and the pad model that reads the run
-(the sensor causes).  ``baseline`` is the calibrated contact with the assumed pad (integrating
+A model is what a run is given on top of a Scenario's calibrated contact: at most one
+re-calibrated choice (another contact law, clump resolution, rolling model or stone shape, with
+the calibration file made for it: ``recalibration_files``), changes to the contact (run causes,
+e.g. the run-out floor's friction) and the pad model that reads the run (the sensor causes).
+``recalibrated_scenarios.apply_model`` applies one to a Scenario.  ``baseline`` is the calibrated contact with the assumed pad (integrating
 10 ms frames at 100 Hz, no lag, the rated capacities).  Extensions live in
 ``inputs/models/<name>.toml``, written by ``flume adopt`` from a criticism's report (never by
 hand), with their provenance: which report chose each value, on which data, with what interval.
@@ -21,6 +23,7 @@ from postproc.pad_response import BASE_CAPACITY_PA, WALL_CAPACITY_PA
 from .constants import MAX_FORCE_RATE_HZ, MAX_RUN_S
 from .contact import SURFACES, ContactModel
 from .paths import data_path
+from .recalibration_files import RECALIBRATED_CAUSES, Recalibration, recalibration
 from .errors import (FlumeInputError, ReadError, check_choice, check_name, check_positive,
                      check_range)
 
@@ -105,15 +108,46 @@ class FlumeModel:
     shape: str | None = None                         # the shape the criticism preferred
     provenance: dict = field(default_factory=dict)
     source: str = "built-in baseline"
+    # re-calibrated choices, cause -> value (recalibration_files.RECALIBRATIONS); at most one
+    # for each shape, since each brings its own calibration file
+    recalibrated: dict = field(default_factory=dict)
 
-    def apply(self, scenario):
-        """``scenario`` with this model's contact changes (its calibrated contact otherwise)."""
-        if not self.contact:
-            return scenario
-        return scenario.replace(contact=dataclasses.replace(scenario.contact_model, **self.contact))
+    def __post_init__(self):
+        check_recalibrated("recalibrated", self.recalibrated)
+
+    @property
+    def changes_runs(self) -> bool:
+        """The model's runs differ from the baseline's (a contact change or a re-calibrated
+        choice), so a campaign under it needs runs of its own; a pad-only model re-reads."""
+        return bool(self.contact or self.recalibrated)
+
+    def recalibration_for(self, shape: str) -> Recalibration | None:
+        """The re-calibrated choice this model makes for ``shape`` (None: its calibration)."""
+        for cause, value in self.recalibrated.items():
+            rec = recalibration(cause, value)
+            if shape in rec.shapes:
+                return rec
+        return None
 
     def label(self) -> str:
         return self.name if not self.version else f"{self.name} (v{self.version})"
+
+
+def check_recalibrated(where: str, choices: dict) -> None:
+    """Each choice a known re-calibrated variant, at most one for each shape: two would need a
+    calibration made for the pair, which no file holds."""
+    for cause, value in choices.items():
+        if cause not in RECALIBRATED_CAUSES:
+            raise FlumeInputError(f"{where} key", cause, ", ".join(RECALIBRATED_CAUSES))
+        recalibration(cause, value)
+    for shape in ("spheres", "clumps"):
+        names = [recalibration(c, v).name for c, v in choices.items()
+                 if shape in recalibration(c, v).shapes]
+        if len(names) > 1:
+            raise FlumeInputError(where, ", ".join(names),
+                                  f"at most one re-calibrated choice for the {shape} (each has "
+                                  "its own calibration file; a pair needs one calibrated for "
+                                  "both)")
 
 
 def load_model(name_or_path: str | Path | None = "baseline") -> FlumeModel:
@@ -136,7 +170,7 @@ def load_model(name_or_path: str | Path | None = "baseline") -> FlumeModel:
         doc = tomllib.loads(path.read_text())
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise ReadError(f"{path}: not a model file ({exc})") from None
-    allowed = {"model", "contact", "pad", "provenance"}
+    allowed = {"model", "contact", "pad", "provenance", "recalibrated"}
     for key in doc:
         if key not in allowed:
             raise FlumeInputError(f"{path}: section", key, ", ".join(sorted(allowed)))
@@ -164,6 +198,14 @@ def load_model(name_or_path: str | Path | None = "baseline") -> FlumeModel:
     except FlumeInputError as err:
         raise FlumeInputError(f"{path}: [contact] {err.parameter}", err.value,
                               err.allowed) from None
+    recalibrated = dict(doc.get("recalibrated", {}))
+    try:
+        check_recalibrated(f"{path}: [recalibrated]", recalibrated)
+    except FlumeInputError as err:
+        if err.parameter.startswith(str(path)):
+            raise
+        raise FlumeInputError(f"{path}: [recalibrated] {err.parameter}", err.value,
+                              err.allowed) from None
     shape = meta.get("shape")
     if shape is not None:
         check_choice(f"{path}: [model] shape", shape, ("spheres", "clumps"))
@@ -172,21 +214,26 @@ def load_model(name_or_path: str | Path | None = "baseline") -> FlumeModel:
     except ValueError:
         source = str(path)
     return FlumeModel(name=str(meta.get("name", path.stem)), version=int(meta.get("version", 1)),
-                      contact=contact, pad=pad, shape=shape,
+                      contact=contact, pad=pad, shape=shape, recalibrated=recalibrated,
                       provenance=dict(doc.get("provenance", {})), source=source)
 
 
 # --- adopting a criticism's selection -------------------------------------------------
 
-def model_from_selection(selected: list[dict], contact_of=None) -> tuple[dict, dict, str | None]:
-    """(contact changes, pad fields, shape) of a report's ``selected`` causes.  ``contact_of``
+def model_from_selection(selected: list[dict], contact_of=None
+                         ) -> tuple[dict, dict, str | None, dict]:
+    """(contact changes, pad fields, shape, re-calibrated choices) of a report's ``selected``
+    causes.  A re-calibrated choice is held by its name and value (the model runs at the
+    calibration file made for it, ``recalibration_files``).  ``contact_of``
     (cause, value) -> {ContactModel field: value} maps a run cause onto the fields it sets
     (diagnosis.causes.contact_changes: the run-out friction sets the floor's and the landing
     pads'); without it a cause must be a field's own name."""
-    contact, pad, shape = {}, {}, None
+    contact, pad, shape, recalibrated = {}, {}, None, {}
     for s in selected:
         c, v = s["cause"], s["estimate"]
-        if c == "sensor_window":
+        if c in RECALIBRATED_CAUSES:
+            recalibrated[c] = recalibration(c, v).value     # the table's value and type
+        elif c == "sensor_window":
             pad.update(frame="integrate", window_s=float(v))
         elif c == "sensor_scan_rate":
             pad.update(frame="scan", rate_hz=float(v))
@@ -206,14 +253,15 @@ def model_from_selection(selected: list[dict], contact_of=None) -> tuple[dict, d
             contact[c] = float(v)
         else:
             _refuse(c)
-    return contact, pad, shape
+    check_recalibrated("selected causes", recalibrated)
+    return contact, pad, shape, recalibrated
 
 
 def _refuse(cause: str):
     raise FlumeInputError("selected cause", cause,
-                          "a cause the model file can hold (a pad cause, the shape or a "
-                          "contact value; a re-calibrated choice needs its own calibration "
-                          "file: flume recalibrate)")
+                          "a cause the model file can hold (a pad cause, the shape, a "
+                          "contact value or a re-calibrated choice: "
+                          + ", ".join(RECALIBRATED_CAUSES) + ")")
 
 
 def next_model_name(prefix: str = "extended-v", directory: Path | None = None) -> str:
@@ -228,13 +276,15 @@ def next_model_name(prefix: str = "extended-v", directory: Path | None = None) -
 def model_toml(name: str, version: int, report: dict, report_path: str, contact_of=None) -> str:
     """The model file's text: every value from the report's selection, with its provenance
     (each estimate's plausibility as the report judged it)."""
-    contact, pad, shape = model_from_selection(report["selected"], contact_of)
+    contact, pad, shape, recalibrated = model_from_selection(report["selected"], contact_of)
     lines = [f"# {name}: written by `flume adopt` from {report_path}; do not edit by hand.",
              "[model]", f'name = "{name}"', f"version = {version}"]
     if shape:
         lines.append(f'shape = "{shape}"')
     lines.append('description = "the calibrated contact with the causes the model criticism '
                  'selected (forward selection, held out by cluster)"')
+    if recalibrated:
+        lines += ["", "[recalibrated]"] + [f"{k} = {_val(v)}" for k, v in recalibrated.items()]
     lines += ["", "[contact]"] + [f"{k} = {_num(v)}" for k, v in contact.items()]
     lines += ["", "[pad]"] + [f'{k} = "{v}"' if isinstance(v, str) else f"{k} = {_num(v)}"
                               for k, v in pad.items()]
@@ -260,4 +310,6 @@ def _num(v) -> str:
 
 
 def _val(v) -> str:
+    if isinstance(v, int) and not isinstance(v, bool):
+        return str(v)                  # a count (spheres a clump) stays an integer
     return f'"{v}"' if isinstance(v, str) else _num(v)

@@ -39,6 +39,7 @@ from .contact import ContactModel
 from .errors import FlumeInputError, ReadError
 from .geometry import Flume
 from .models import MODEL_DIR, FlumeModel, PadSettings, load_model
+from .recalibrated_scenarios import with_recalibration
 from .rocks.gradation import gradation_coefficients
 from .rocks.shapes import shape_dict
 from .rocks.spec import CLUSTERS, ClusterSpec
@@ -166,8 +167,14 @@ def scenario_from_dict(doc: dict, *, where: str = "<scenario>", base_dir: Path |
 
     contact_doc = dict(doc.get("contact", {}))
     model = _model(contact_doc.pop("model", "baseline"), where, base_dir)
+    try:            # the model's re-calibrated choice first: it sets the calibrated base
+        scenario = with_recalibration(model, scenario)
+    except FlumeInputError as e:
+        raise FlumeInputError(f"{where}: [contact] model", e.value, e.allowed) from None
     contact = _contact(contact_doc, scenario, where, base_dir)
-    scenario = model.apply(scenario.replace(contact=contact))
+    if model.contact:
+        contact = dataclasses.replace(contact, **model.contact)
+    scenario = scenario.replace(contact=contact)
 
     pad_kw = dataclasses.asdict(model.pad)
     for k, v in doc.get("sensor", {}).items():
@@ -316,8 +323,8 @@ def _contact(doc: dict, scenario, where: str, base_dir: Path) -> ContactModel:
     base = doc.pop("base", "calibrated")
     if base not in CONTACT_BASES:
         raise FlumeInputError(f"{where}: [contact] base", base, "one of 'calibrated', 'table6'")
-    contact = (scenario.replace(contact=None).contact_model if base == "calibrated"
-               else ContactModel())
+    # calibrated: the shape's file, or the model's re-calibrated choice's (already applied)
+    contact = scenario.contact_model if base == "calibrated" else ContactModel()
     changes = {}
     if "file" in doc:
         p = Path(doc.pop("file"))
@@ -388,7 +395,7 @@ def scenario_to_dict(sf: ScenarioFile | Scenario, pad: PadSettings | None = None
 
 
 def _model_ref(model: FlumeModel) -> str:
-    if model.name == "baseline" and not model.contact:
+    if model.name == "baseline" and not model.changes_runs:
         return "baseline"
     if (MODEL_DIR / f"{model.name}.toml").exists():
         return model.name

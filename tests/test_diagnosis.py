@@ -359,7 +359,7 @@ def test_a_features_table_lacks_only_scenarios_none_of_whose_runs_it_holds(tmp_p
 
 def test_a_recalibrated_variant_carries_its_heap_calibration_and_whether_it_hit_the_target():
     from liggghts_flume.calibrated import read_calibrated
-    from liggghts_flume.diagnosis.recalibrations import RECALIBRATIONS
+    from liggghts_flume.recalibration_files import RECALIBRATIONS
     from liggghts_flume.diagnosis.round2 import heap_calibration
 
     base = heap_calibration("contact_law", "hooke", "spheres", baseline=True)

@@ -3,7 +3,8 @@
 import pytest
 
 from liggghts_flume.errors import FlumeInputError, ReadError
-from liggghts_flume.models import PadSettings, load_model, model_toml
+from liggghts_flume.models import FlumeModel, PadSettings, load_model, model_toml
+from liggghts_flume.recalibrated_scenarios import apply_model
 from liggghts_flume.scenario import Scenario
 
 REPORT = {"measured": "Tables 2-3", "held_out": "folds by cluster",
@@ -19,7 +20,7 @@ REPORT = {"measured": "Tables 2-3", "held_out": "folds by cluster",
 def test_baseline_changes_nothing():
     m = load_model("baseline")
     s = Scenario()
-    assert m.apply(s) == s and m.pad == PadSettings()
+    assert apply_model(m, s) == s and m.pad == PadSettings()
 
 
 def test_an_adopted_model_reads_back_with_its_values_and_provenance(tmp_path):
@@ -36,7 +37,7 @@ def test_an_adopted_model_reads_back_with_its_values_and_provenance(tmp_path):
     assert m.pad.wall_capacity_pa == 500e3 and m.pad.base_capacity_pa == pytest.approx(200e3)
     assert m.provenance["report"] == "results/diagnosis/report.json"
     assert m.provenance["runout_friction"]["ci"] == [0.8, 1.05]
-    s = m.apply(Scenario(shape="spheres"))
+    s = apply_model(m, Scenario(shape="spheres"))
     assert s.contact.runout_friction_input == 0.91
     assert s.contact.surface_friction("landing_pads") == 0.91
     assert s.contact.friction == Scenario(shape="spheres").contact_model.friction   # chute unchanged
@@ -51,6 +52,10 @@ def test_an_adopted_model_reads_back_with_its_values_and_provenance(tmp_path):
     ("[pad]\nframe = \"average\"\n", "frame"),
     ("[pad]\nwindow_s = 0\n", "window_s"),
     ("[model]\nshape = \"cubes\"\n", "shape"),
+    ("[recalibrated]\nnormal_law = \"hertz\"\n", "[recalibrated] key"),
+    ("[recalibrated]\ncontact_law = \"jkr\"\n", "contact_law"),
+    ("[recalibrated]\nclump_resolution = 36\n", "clump_resolution"),
+    ("[recalibrated]\ncontact_law = \"hertz\"\nrolling_model = \"cdt\"\n", "at most one"),
 ])
 def test_bad_model_files_name_the_file_the_key_and_what_is_allowed(tmp_path, text, words):
     path = tmp_path / "bad.toml"
@@ -115,3 +120,54 @@ def test_an_implausible_estimate_is_refused_unless_allowed(tmp_path):
                  "--allow-implausible"]) == 0
     assert 'plausibility = "implausible"' in out.read_text()
     assert load_model(out).pad.rate_hz == 1.438
+
+
+HERTZ_REPORT = dict(REPORT, selected=[
+    {"cause": "contact_law", "estimate": "hertz", "search": "choice"},
+    {"cause": "runout_friction", "estimate": 0.91, "ci": [0.8, 1.05], "search": "closed"}])
+
+
+def test_a_recalibrated_choice_is_adopted_and_runs_at_its_own_calibration(tmp_path):
+    """The clumps' selection kept the Hertz law (issue 27): adopted, the model names the choice
+    and each shape runs at the calibration made for it, the contact changes on top."""
+    from liggghts_flume.calibrated import calibrated_contact
+    from liggghts_flume.diagnosis.causes import contact_changes
+    from liggghts_flume.recalibration_files import recalibration
+
+    path = tmp_path / "hertz.toml"
+    path.write_text(model_toml("hertz", 3, HERTZ_REPORT, "report.json", contact_of=contact_changes))
+    m = load_model(path)
+    assert m.recalibrated == {"contact_law": "hertz"}
+    assert m.provenance["contact_law"]["estimate"] == "hertz"
+    hertz = recalibration("contact_law", "hertz")
+    for shape in ("spheres", "clumps"):
+        s = apply_model(m, Scenario(shape=shape))
+        want = calibrated_contact(shape, hertz.path)
+        assert s.contact.normal_law == "hertz" == want.normal_law
+        assert s.contact.restitution == want.restitution          # its own drop calibration
+        assert s.contact.runout_friction_input == 0.91            # the contact change on top
+        assert s.to_params() != Scenario(shape=shape).to_params()
+
+
+def test_a_recalibrated_choice_applies_to_the_shapes_it_was_calibrated_for_only():
+    m = FlumeModel(name="cdt", recalibrated={"rolling_model": "cdt"})
+    spheres = Scenario(shape="spheres")
+    assert apply_model(m, spheres) == spheres                      # calibrated for clumps only
+    assert apply_model(m, Scenario(shape="clumps")).contact.rolling_model == "cdt"
+
+
+def test_a_recalibrated_choice_refuses_a_scenario_it_would_silently_change():
+    """Its calibration was made for its contact, stones and resolution: a scenario that brings
+    its own is refused, naming the model and the clash, rather than re-calibrated."""
+    from liggghts_flume.contact import ContactModel
+
+    m = FlumeModel(name="hertz", recalibrated={"contact_law": "hertz"})
+    with pytest.raises(FlumeInputError, match="brings its own calibration"):
+        apply_model(m, Scenario(shape="spheres", contact=ContactModel()))
+    with pytest.raises(FlumeInputError, match="spheres_per_clump"):
+        apply_model(m, Scenario(shape="clumps", spheres_per_clump=24))
+    with pytest.raises(FlumeInputError, match="stone_shape"):
+        apply_model(m, Scenario(shape="clumps", stone_shape="faceted-v1"))
+    faceted = FlumeModel(name="faceted", recalibrated={"stone_shape": "faceted-v1"})
+    s = apply_model(faceted, Scenario(shape="clumps", stone_shape="faceted-v1"))
+    assert s.stone_shape == "faceted-v1" and s.clump_spheres == 24

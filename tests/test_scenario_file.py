@@ -43,6 +43,16 @@ def test_the_init_file_is_the_default_scenario(tmp_path, capsys):
     assert main(["init", str(path)]) == 2
 
 
+def test_the_canonical_file_of_the_default_clumps_gives_back_the_same_run(tmp_path):
+    """The rounded-v1 stones have no vertex count; their canonical table leaves it out and
+    reads back as the same stones (it once read back as 12 vertices and was refused)."""
+    sf = load_scenario_file(write(tmp_path, default_file_text()))
+    assert sf.scenario.shape == "clumps"
+    again = load_scenario_file(write(tmp_path, canonical_toml(sf), "again.toml"))
+    assert again.scenario.stone_shape_spec == sf.scenario.stone_shape_spec
+    assert key(again.scenario) == key(sf.scenario) == key(Scenario())
+
+
 def test_canonical_file_gives_back_the_same_run(tmp_path):
     text = default_file_text().replace('table1 = "C1"', 'table1 = "C1"\nname = "mine"\n'
                                        'n_stones = 40\nmass_kg = 6.0') \
@@ -236,3 +246,22 @@ def test_the_worked_example_files_are_valid():
     s = plan.cases[0].scenario_file.scenario
     assert (s.flume.slope_angle_deg, s.flume.wall_height_m, s.cluster.n_stones,
             s.cluster.mass_kg) == (40.0, 1.0, 200, 50.0)
+
+
+def test_a_model_with_a_recalibrated_choice_sets_the_files_calibrated_base(tmp_path):
+    """[contact] model = a model that holds the Hertz law: the file's contact starts from the
+    Hertz calibration, the file's own values and the model's contact changes go on top, and
+    the canonical file gives back the same run."""
+    from liggghts_flume.calibrated import calibrated_contact
+    from liggghts_flume.recalibration_files import recalibration
+
+    model = write(tmp_path, '[model]\nname = "hertz-test"\n[recalibrated]\n'
+                  'contact_law = "hertz"\n[contact]\nrunout_friction = 0.91\n', "hertz.toml")
+    text = default_file_text().replace('model = "baseline"', f'model = "{model}"\nfriction = 0.5')
+    sf = load_scenario_file(write(tmp_path, text))
+    c = sf.scenario.contact
+    hertz = calibrated_contact(sf.scenario.shape, recalibration("contact_law", "hertz").path)
+    assert c.normal_law == "hertz" and c.restitution == hertz.restitution
+    assert c.friction == 0.5 and c.runout_friction_input == 0.91
+    again = load_scenario_file(write(tmp_path, canonical_toml(sf), "again.toml"))
+    assert key(again.scenario) == key(sf.scenario) != key(Scenario())

@@ -63,7 +63,9 @@ def cmd_adopt(a) -> int:
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(text)
     model = load_model(out)                       # what was written reads back valid
-    print(f"model {model.label()} -> {out}: contact {model.contact or '-'}; pads: "
+    recal = ", ".join(f"{c}={v}" for c, v in model.recalibrated.items())
+    print(f"model {model.label()} -> {out}: " + (f"re-calibrated {recal}; " if recal else "")
+          + f"contact {model.contact or '-'}; pads: "
           f"{model.pad.describe()}" + (f"; shape {model.shape}" if model.shape else ""))
     return 0
 

@@ -137,7 +137,8 @@ def cmd_calibrate(a) -> int:
 
 
 def cmd_recalibrate(a) -> int:
-    from ..diagnosis.recalibrated import RECALIBRATIONS, main
+    from ..diagnosis.recalibrated import main
+    from ..recalibration_files import RECALIBRATIONS
 
     known = [r.name for r in RECALIBRATIONS]
     for n in a.names:                  # an unknown name would silently select nothing

@@ -55,6 +55,7 @@ def cmd_campaign(a) -> int:
     if a.scheduler:
         check_scheduler(a.scheduler, name="--scheduler")
     from ..models import load_model
+    from ..recalibrated_scenarios import apply_model
 
     model = load_model(a.model)
     if a.from_runs:
@@ -85,7 +86,7 @@ def cmd_campaign(a) -> int:
                                                                              base=base)
     if a.calibration is not None:
         scenarios = [s.replace(contact=contact_for(a, s.shape)) for s in scenarios]
-    scenarios = [model.apply(s) for s in scenarios]
+    scenarios = [apply_model(model, s) for s in scenarios]
     executor = DaskExecutor(a.scheduler) if a.scheduler else LocalPool(a.workers)
     name = "small" if a.small else "paper"
     print(f"campaign ({name} grid): {len(scenarios)} runs on {executor!r}; contact: "
@@ -94,6 +95,8 @@ def cmd_campaign(a) -> int:
     try:
         extra = {"model": model.label(), "model_source": model.source,
                  "pad_model": model.pad.describe(), "model_contact": model.contact}
+        if model.recalibrated:
+            extra["model_recalibrated"] = model.recalibrated
         extra.update(_heldout_metrics(model))
         result = run_campaign(scenarios, out=a.out, store=RunStore(a.store, verify=a.verify),
                               executor=executor,
@@ -125,10 +128,11 @@ def _campaign_from_runs(a, model) -> int:
 
     from ..campaign.results import run_row, runs_table, write_results
 
-    if model.contact:
+    if model.changes_runs:
+        changed = [*model.recalibrated, *model.contact]
         raise FlumeInputError("--from-runs", a.from_runs,
                               f"a model without contact changes ({model.label()} changes "
-                              f"{', '.join(model.contact)}: its runs differ; run the campaign)")
+                              f"{', '.join(changed)}: its runs differ; run the campaign)")
     path = Path(a.from_runs)
     if not path.is_file():
         raise ReadError(f"{path}: no runs.csv")

@@ -43,6 +43,7 @@ def add_parsers(sub) -> None:
 def cmd_run(a) -> int:
     from ..experiments.flume import run_flume
     from ..models import load_model
+    from ..recalibrated_scenarios import apply_model
     from ..runstore import RunStore
 
     if getattr(a, "file", None):
@@ -60,7 +61,7 @@ def cmd_run(a) -> int:
                             1, sf.model)
         return rc
     model = load_model(a.model)
-    scenario = model.apply(scenario_from_args(a))
+    scenario = apply_model(model, scenario_from_args(a))
     model.pad.check_run(scenario.control)      # the model's pads can read this run
     record = run_flume(scenario, store=RunStore(a.store, verify=getattr(a, "verify", False)))
     print(f"run directory: {record.path} (model: {model.label()})")
@@ -76,8 +77,9 @@ def cmd_deck(a) -> int:
     what ``flume run`` would give the solver, to read or to run by hand."""
     from ..experiments.flume import write_flume_inputs
     from ..models import load_model
+    from ..recalibrated_scenarios import apply_model
 
-    scenario = load_model(a.model).apply(scenario_from_args(a))
+    scenario = apply_model(load_model(a.model), scenario_from_args(a))
     out = Path(a.out)
     if out.exists() and any(out.iterdir()):
         raise FlumeInputError("--out", a.out, "a new or empty directory")

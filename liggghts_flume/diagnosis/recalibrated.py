@@ -20,8 +20,8 @@ from ..calibrated import calibration_model, start_calibration_file
 from ..calibration import DropPlan, HeapPlan, calibrate_drop, calibrate_heap
 from ..campaign.grid import ANGLES_DEG, CLUSTERS, OFFSETS_M, cell_scenario
 from ..scenario import Scenario
-from .recalibrations import (RECALIBRATIONS, Recalibration, calibrated,  # noqa: F401
-                             recalibrated_scenario, recalibration)
+from ..recalibrated_scenarios import calibrated, recalibrated_scenario
+from ..recalibration_files import RECALIBRATIONS, Recalibration
 from .variants import ensure_runs
 
 

@@ -292,7 +292,7 @@ def heap_calibration(cause: str, value, shape: str, *, baseline: bool) -> dict |
     gave and whether that is within the tolerance of Table 5's angle -- a variant whose
     calibration missed its target is a different model, and the report says so."""
     from ..calibrated import read_calibrated
-    from .recalibrations import recalibration
+    from ..recalibration_files import recalibration
 
     try:
         path = None if baseline else recalibration(cause, value).path

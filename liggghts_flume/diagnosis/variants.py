@@ -16,7 +16,7 @@ from ..errors import DamagedRun, FlumeInputError
 from ..runstore import MANIFEST, RunStore
 from ..scenario import Scenario
 from .causes import get_cause
-from .recalibrations import RECALIBRATIONS
+from ..recalibration_files import RECALIBRATIONS
 
 
 def parse_variants(items: list[str] | None) -> dict[str, list]:

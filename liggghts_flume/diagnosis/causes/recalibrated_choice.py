@@ -5,7 +5,8 @@ the drop- and heap-test calibration made for it, so a variant is judged at its b
 the baseline's calibration.  Need new runs (and, once, their calibration)."""
 
 from . import Cause, register
-from ..recalibrations import recalibrated_scenario, recalibration
+from ...recalibrated_scenarios import recalibrated_scenario
+from ...recalibration_files import recalibration
 
 
 class RecalibratedChoice(Cause):
