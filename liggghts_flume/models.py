@@ -108,6 +108,8 @@ class FlumeModel:
     shape: str | None = None                         # the shape the criticism preferred
     provenance: dict = field(default_factory=dict)
     source: str = "built-in baseline"
+    # the shape whose own selection this model is (None: the main selection, every shape)
+    selected_for: str | None = None
     # re-calibrated choices, cause -> value (recalibration_files.RECALIBRATIONS); at most one
     # for each shape, since each brings its own calibration file
     recalibrated: dict = field(default_factory=dict)
@@ -176,8 +178,9 @@ def load_model(name_or_path: str | Path | None = "baseline") -> FlumeModel:
             raise FlumeInputError(f"{path}: section", key, ", ".join(sorted(allowed)))
     meta = doc.get("model", {})
     for key in meta:
-        if key not in ("name", "version", "shape", "description"):
-            raise FlumeInputError(f"{path}: [model] key", key, "name, version, shape, description")
+        if key not in ("name", "version", "shape", "selected_for", "description"):
+            raise FlumeInputError(f"{path}: [model] key", key,
+                                  "name, version, shape, selected_for, description")
     contact = dict(doc.get("contact", {}))
     for key, v in contact.items():
         if key not in CONTACT_KEYS:
@@ -209,12 +212,16 @@ def load_model(name_or_path: str | Path | None = "baseline") -> FlumeModel:
     shape = meta.get("shape")
     if shape is not None:
         check_choice(f"{path}: [model] shape", shape, ("spheres", "clumps"))
+    selected_for = meta.get("selected_for")
+    if selected_for is not None:
+        check_choice(f"{path}: [model] selected_for", selected_for, ("spheres", "clumps"))
     try:                                  # the repository's own models by their relative path
         source = str(path.resolve().relative_to(MODEL_DIR.parent.parent))
     except ValueError:
         source = str(path)
     return FlumeModel(name=str(meta.get("name", path.stem)), version=int(meta.get("version", 1)),
                       contact=contact, pad=pad, shape=shape, recalibrated=recalibrated,
+                      selected_for=selected_for,
                       provenance=dict(doc.get("provenance", {})), source=source)
 
 
@@ -281,8 +288,12 @@ def model_toml(name: str, version: int, report: dict, report_path: str, contact_
              "[model]", f'name = "{name}"', f"version = {version}"]
     if shape:
         lines.append(f'shape = "{shape}"')
+    own = report.get("selected_for")
+    if own:
+        lines.append(f'selected_for = "{own}"')
     lines.append('description = "the calibrated contact with the causes the model criticism '
-                 'selected (forward selection, held out by cluster)"')
+                 'selected (forward selection, held out by cluster' + (f", the {own}' own "
+                 "selection" if own else "") + ')"')
     if recalibrated:
         lines += ["", "[recalibrated]"] + [f"{k} = {_val(v)}" for k, v in recalibrated.items()]
     lines += ["", "[contact]"] + [f"{k} = {_num(v)}" for k, v in contact.items()]

@@ -71,6 +71,10 @@ def with_recalibration(model, scenario: Scenario) -> Scenario:
 def apply_model(model, scenario: Scenario) -> Scenario:
     """``scenario`` under ``model`` (a :class:`models.FlumeModel`): its re-calibrated choice
     for the scenario's shape, then its contact changes on top."""
+    if model.selected_for not in (None, scenario.shape):
+        raise FlumeInputError("model", model.name,
+                              f"a model for the {scenario.shape}: {model.name} is the "
+                              f"{model.selected_for}' own selection (flume adopt --shape)")
     scenario = with_recalibration(model, scenario)
     if not model.contact:
         return scenario

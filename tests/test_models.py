@@ -171,3 +171,31 @@ def test_a_recalibrated_choice_refuses_a_scenario_it_would_silently_change():
     faceted = FlumeModel(name="faceted", recalibrated={"stone_shape": "faceted-v1"})
     s = apply_model(faceted, Scenario(shape="clumps", stone_shape="faceted-v1"))
     assert s.stone_shape == "faceted-v1" and s.clump_spheres == 24
+
+
+def test_adopt_shape_writes_that_shapes_own_selection_for_that_shape_only(tmp_path):
+    """The clumps' selection is its own (issue 27): ``flume adopt --shape clumps`` writes it,
+    the model runs the clumps at it and refuses the spheres, which the selection did not judge."""
+    import json
+
+    from liggghts_flume import cli
+
+    report = dict(REPORT, selection_shape="spheres", selection_by_shape={"clumps": {
+        "selected": [{"cause": "contact_law", "estimate": "hertz", "search": "categorical"}],
+        "path": []}})
+    rp = tmp_path / "report.json"
+    rp.write_text(json.dumps(report))
+    out = tmp_path / "clumps.toml"
+    assert cli.main(["adopt", "--report", str(rp), "--shape", "clumps", "--name", "c-v1",
+                     "--out", str(out)]) == 0
+    m = load_model(out)
+    assert m.selected_for == "clumps" and m.recalibrated == {"contact_law": "hertz"}
+    assert m.contact == {} and m.pad == PadSettings()       # the spheres' causes are not in it
+    assert apply_model(m, Scenario(shape="clumps")).contact.normal_law == "hertz"
+    with pytest.raises(FlumeInputError, match="clumps' own selection"):
+        apply_model(m, Scenario(shape="spheres"))
+    # the main selection for one shape is the report's own
+    out2 = tmp_path / "spheres.toml"
+    assert cli.main(["adopt", "--report", str(rp), "--shape", "spheres", "--name", "s-v1",
+                     "--out", str(out2)]) == 0
+    assert load_model(out2).selected_for == "spheres" and load_model(out2).contact

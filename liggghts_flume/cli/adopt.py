@@ -18,6 +18,10 @@ def add_parser(sub) -> None:
     p.add_argument("--version", type=int, default=None,
                    help="default: N of the name's -vN, else 1")
     p.add_argument("--out", default=None, help="file (default inputs/models/NAME.toml)")
+    p.add_argument("--shape", choices=("spheres", "clumps"), default=None,
+                   help="adopt this shape's own selection (report selection_by_shape) as a "
+                        "model for that shape only (default: the report's main selection, "
+                        "for every shape)")
     p.add_argument("--allow-implausible", action="store_true",
                    help="adopt even where an estimate lies outside its cause's plausible range "
                         "(diagnosis/plausible.py): the fit absorbing another error")
@@ -34,6 +38,8 @@ def cmd_adopt(a) -> int:
         report = json.loads(path.read_text())
     except json.JSONDecodeError as exc:
         raise ReadError(f"{path}: not JSON ({exc})") from None
+    if a.shape is not None:
+        report = _shape_selection(report, a.shape, path)
     if not report.get("selected"):
         raise FlumeInputError("report", str(path), "a report that selected at least one cause")
     from ..diagnosis.causes import contact_changes
@@ -68,6 +74,20 @@ def cmd_adopt(a) -> int:
           + f"contact {model.contact or '-'}; pads: "
           f"{model.pad.describe()}" + (f"; shape {model.shape}" if model.shape else ""))
     return 0
+
+
+def _shape_selection(report: dict, shape: str, path: Path) -> dict:
+    """The report with ``shape``'s own selection as its selection, for that shape only."""
+    if report.get("selection_shape") == shape:
+        return dict(report, selected_for=shape)
+    by_shape = report.get("selection_by_shape", {})
+    if shape not in by_shape:
+        have = sorted({report.get("selection_shape", "?"), *by_shape})
+        raise FlumeInputError("--shape", shape, f"a shape the report selected for "
+                              f"({', '.join(have)}; {path})")
+    own = by_shape[shape]
+    return dict(report, selected=own.get("selected") or [],
+                selection_path=own.get("path") or [], selected_for=shape)
 
 
 def _version_of(name: str) -> int:
