@@ -1,0 +1,67 @@
+"""Issue 26: a 16-heap check of the faceted-v1 stones with one shape field changed.
+
+The heap calibration sweeps one field with 3-4 heaps a point, whose SEM (about 2 deg) hides
+the 1-2 deg that matter; this runs the calibration's 16 verify seeds (11-26) at each value
+of one ``StoneShape`` field (irregularity, min_radius_ratio, overlap, roughness, vertices,
+...) and rolling friction, everything else faceted-v1's (its spheres a clump, friction 0.38,
+its drop damping), and writes results/calibration/faceted-v1/heap_<field>_<value>.csv.
+
+    python benchmarks/heap_shape_check.py --field irregularity --rolling 0,0.1 0.35
+    python benchmarks/heap_shape_check.py --field min_radius_ratio 0.15 --spheres 24
+
+2026-12-24: irregularity 0.35 gave 24.17 +- 1.04 deg (rolling 0) and 24.87 +- 1.20 (0.1).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+from pathlib import Path
+
+import pandas as pd
+
+from liggghts_flume.calibrated import calibrated_contact, stone_shape_preset
+from liggghts_flume.calibration.pool import heap_point, run_parallel
+from liggghts_flume.experiments.heap import HeapTest
+from liggghts_flume.rocks.shapes import StoneShape
+
+CAL = "inputs/calibrated-faceted-v1.toml"
+SEEDS = range(11, 27)
+OUT = Path("results/calibration/faceted-v1")
+# the one-number fields (elongation and flatness are ranges)
+FIELDS = [f.name for f in dataclasses.fields(StoneShape)
+          if f.name != "style" and not isinstance(f.default, tuple)]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--field", default="irregularity", choices=FIELDS)
+    ap.add_argument("--rolling", default="0", help="comma-separated rolling frictions (epsd2)")
+    ap.add_argument("--spheres", type=int, default=24, help="spheres a clump (faceted-v1: 24)")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("values", nargs="+", type=float)
+    a = ap.parse_args()
+    rolling = [float(r) for r in a.rolling.split(",")]
+    cast = int if a.field == "vertices" else float
+    base_shape = stone_shape_preset("faceted-v1")
+    base = HeapTest(shape="clumps", base_contact=calibrated_contact("clumps", CAL, parts=("drop",)),
+                    spheres_per_clump=a.spheres, friction=0.38, stone_shape=base_shape)
+    tests = [base.replace(stone_shape=base_shape.replace(**{a.field: cast(v)}),
+                          rolling_friction=r, seed=s)
+             for v in a.values for r in rolling for s in SEEDS]
+    rows = run_parallel(heap_point, [(t, "runs") for t in tests], workers=a.workers,
+                        desc=f"heaps ({a.field})")
+    for row, t in zip(rows, tests):
+        row[a.field] = getattr(t.stone_shape, a.field)
+        row["spheres_per_clump"] = a.spheres
+    table = pd.DataFrame(rows)
+    suffix = "" if a.spheres == 24 else f"_{a.spheres}spheres"
+    for v in a.values:
+        table[table[a.field] == cast(v)].to_csv(OUT / f"heap_{a.field}_{v:g}{suffix}.csv",
+                                                index=False)
+    g = table.groupby([a.field, "rolling_friction"])["repose_deg"]
+    print(pd.DataFrame({"mean": g.mean(), "sem": g.sem(), "sd": g.std(), "n": g.count()}).round(2))
+
+
+if __name__ == "__main__":
+    main()
