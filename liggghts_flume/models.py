@@ -4,8 +4,9 @@ A model is what a run is given on top of a Scenario's calibrated contact: at mos
 re-calibrated choice (another contact law, clump resolution, rolling model or stone shape, with
 the calibration file made for it: ``recalibration_files``), changes to the contact (run causes,
 e.g. the run-out floor's friction) and the pad model that reads the run (the sensor causes).
-``recalibrated_scenarios.apply_model`` applies one to a Scenario.  ``baseline`` is the calibrated contact with the assumed pad (integrating
-10 ms frames at 100 Hz, no lag, the rated capacities).  Extensions live in
+``recalibrated_scenarios.apply_model`` applies one to a Scenario.  ``baseline`` is the
+calibrated contact with the assumed pad (integrating 10 ms frames at 100 Hz, no lag, the rated
+capacities).  Extensions live in
 ``inputs/models/<name>.toml``, written by ``flume adopt`` from a criticism's report (never by
 hand), with their provenance: which report chose each value, on which data, with what interval.
 """
@@ -23,9 +24,9 @@ from postproc.pad_response import BASE_CAPACITY_PA, WALL_CAPACITY_PA
 from .constants import MAX_FORCE_RATE_HZ, MAX_RUN_S
 from .contact import SURFACES, ContactModel
 from .paths import data_path
-from .recalibration_files import RECALIBRATED_CAUSES, Recalibration, recalibration
 from .errors import (FlumeInputError, ReadError, check_choice, check_name, check_positive,
                      check_range)
+from .recalibration_files import RECALIBRATED_CAUSES, Recalibration, recalibration
 
 MODEL_DIR = data_path("models")
 MIN_RATE_HZ = 1.0 / MAX_RUN_S     # at least one frame in the longest run allowed

@@ -45,7 +45,12 @@ def calibrated(rec: Recalibration) -> bool:
 def with_recalibration(model, scenario: Scenario) -> Scenario:
     """``scenario`` at ``model``'s re-calibrated choice for its shape (unchanged without one).
     The choice brings its own calibration, so a scenario given a contact of its own is refused
-    rather than silently re-calibrated."""
+    rather than silently re-calibrated; a model of one shape's own selection refuses the other
+    shape, which that selection never judged."""
+    if model.selected_for not in (None, scenario.shape):
+        raise FlumeInputError("model", model.name,
+                              f"a model for the {scenario.shape}: {model.name} is the "
+                              f"{model.selected_for}' own selection (flume adopt --shape)")
     rec = model.recalibration_for(scenario.shape)
     if rec is None:
         return scenario
@@ -71,10 +76,6 @@ def with_recalibration(model, scenario: Scenario) -> Scenario:
 def apply_model(model, scenario: Scenario) -> Scenario:
     """``scenario`` under ``model`` (a :class:`models.FlumeModel`): its re-calibrated choice
     for the scenario's shape, then its contact changes on top."""
-    if model.selected_for not in (None, scenario.shape):
-        raise FlumeInputError("model", model.name,
-                              f"a model for the {scenario.shape}: {model.name} is the "
-                              f"{model.selected_for}' own selection (flume adopt --shape)")
     scenario = with_recalibration(model, scenario)
     if not model.contact:
         return scenario
