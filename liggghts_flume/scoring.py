@@ -18,8 +18,9 @@ def log_force(f) -> np.ndarray:
     return np.log(np.maximum(np.asarray(f, float), FORCE_FLOOR_N))
 
 
-def log_rmse(simulated_N, measured_N) -> float:
-    """RMS of log(simulated / measured) over the finite pairs, both floored."""
-    r = log_force(simulated_N) - log_force(measured_N)
+def rms(log_ratios) -> float:
+    """RMS of the finite values (the log-RMSE of log(simulated / measured) ratios; NaN if
+    none is finite)."""
+    r = np.asarray(log_ratios, float)
     r = r[np.isfinite(r)]
     return float(np.sqrt(np.mean(r * r))) if r.size else math.nan

@@ -13,16 +13,13 @@ import json
 import sys
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
+
+from liggghts_flume.scoring import rms
 
 UNREACHED_N = 1.5
 
 
-def _rms(x) -> float:
-    x = np.asarray(x, float)
-    x = x[np.isfinite(x)]
-    return float(np.sqrt(np.mean(x ** 2))) if len(x) else float("nan")
 
 
 def compare(campaigns: dict[str, Path]) -> pd.DataFrame:
@@ -34,12 +31,12 @@ def compare(campaigns: dict[str, Path]) -> pd.DataFrame:
             at30 = r[r["angle_deg"] == 30]
             walls30 = at30[(at30["location"] == "wall") & (at30["offset_m"] > 0)]
             row = {"campaign": name, "shape": shape, "cells": len(r),
-                   "log_rmse": _rms(r["log_ratio"]),
+                   "log_rmse": rms(r["log_ratio"]),
                    "mean_log_ratio": float(r["log_ratio"].mean())}
             for a, g in r.groupby("angle_deg"):
-                row[f"log_rmse_{int(a)}deg"] = _rms(g["log_ratio"])
+                row[f"log_rmse_{int(a)}deg"] = rms(g["log_ratio"])
             for loc, g in r.groupby("location"):
-                row[f"log_rmse_{loc}"] = _rms(g["log_ratio"])
+                row[f"log_rmse_{loc}"] = rms(g["log_ratio"])
             row.update({"mean_log_ratio_30deg": float(at30["log_ratio"].mean()),
                         "setback_walls_30deg": len(walls30),
                         "setback_walls_30deg_unreached": int((walls30["sim_mean_N"]

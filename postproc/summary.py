@@ -89,7 +89,3 @@ def write_summary(summary: dict, out_dir: Path) -> Path:
     return path
 
 
-def summary_table(summaries: list[dict]) -> pd.DataFrame:
-    keys = ["cluster", "angle_deg", "offset_m", "shape", "seed", "impact_force_N",
-            "raw_peak_force_N", "measured_mean_N", "measured_sd_N", "n_stones_lost", "wallclock_s"]
-    return pd.DataFrame([{k: s.get(k) for k in keys} for s in summaries])

@@ -24,7 +24,7 @@ from ..atomic import plain, write_csv, write_json, write_text
 from .grid import KEYS
 
 ARRIVAL_THRESHOLD_N = 1.0    # first arrival: raw wall-pad force (20 kHz box-car) above this
-from ..scoring import FORCE_FLOOR_N, log_force  # one home for the floor and the log
+from ..scoring import FORCE_FLOOR_N, log_force, rms  # one home for the floor, the log, the RMS
 MEASURED_TESTS = 3           # the lab's repetitions per cell (Tables 2 and 3)
 CELL = ["cluster", "angle_deg", "offset_m", "location", "shape"]
 
@@ -167,10 +167,6 @@ def summarize(runs: pd.DataFrame) -> pd.DataFrame:
     return df[SUMMARY_COLUMNS].reset_index(drop=True)
 
 
-def _rmse(x) -> float:
-    x = np.asarray(x, float)
-    x = x[np.isfinite(x)]
-    return float(np.sqrt(np.mean(x ** 2))) if x.size else float("nan")
 
 
 def _within(z) -> float:
@@ -200,9 +196,9 @@ def campaign_metrics(summary: pd.DataFrame, runs: pd.DataFrame | None = None) ->
     for shape, d in meas.groupby("shape"):
         out["per_shape"][shape] = {
             "n_cells": int(len(d)), "n_cells_with_z": int(np.isfinite(d["z"]).sum()),
-            "log_rmse": _rmse(d["log_ratio"]),
-            "log_rmse_by_angle": {f"{a:g}": _rmse(g["log_ratio"]) for a, g in d.groupby("angle_deg")},
-            "log_rmse_by_location": {loc: _rmse(g["log_ratio"]) for loc, g in d.groupby("location")},
+            "log_rmse": rms(d["log_ratio"]),
+            "log_rmse_by_angle": {f"{a:g}": rms(g["log_ratio"]) for a, g in d.groupby("angle_deg")},
+            "log_rmse_by_location": {loc: rms(g["log_ratio"]) for loc, g in d.groupby("location")},
             "mean_log_ratio": float(d["log_ratio"].mean()),
             "fraction_within_2sd": _within(d["z"])}
 
@@ -225,7 +221,7 @@ def campaign_metrics(summary: pd.DataFrame, runs: pd.DataFrame | None = None) ->
                 cell[f"sim_{shape}_z"] = float(s["z"].iloc[0])
         cells.append(cell)
     paper_block = {"note": PAPER_CELLS_NOTE, "cells": cells,
-                   "paper_log_rmse": _rmse([c["paper_log_ratio"] for c in cells]),
+                   "paper_log_rmse": rms([c["paper_log_ratio"] for c in cells]),
                    "paper_fraction_within_2sd": _within([c["paper_z"] for c in cells]),
                    "per_shape": {}}
     for shape in ("clumps", "spheres"):
@@ -233,9 +229,9 @@ def campaign_metrics(summary: pd.DataFrame, runs: pd.DataFrame | None = None) ->
         if have:
             paper_block["per_shape"][shape] = {
                 "n_cells": len(have),
-                "log_rmse": _rmse([c[f"sim_{shape}_log_ratio"] for c in have]),
+                "log_rmse": rms([c[f"sim_{shape}_log_ratio"] for c in have]),
                 "fraction_within_2sd": _within([c[f"sim_{shape}_z"] for c in have]),
-                "paper_log_rmse_same_cells": _rmse([c["paper_log_ratio"] for c in have])}
+                "paper_log_rmse_same_cells": rms([c["paper_log_ratio"] for c in have])}
     out["paper_c1_clump_cells"] = paper_block
     return _clean(out)
 

@@ -40,10 +40,9 @@ import pandas as pd
 from scipy.interpolate import RegularGridInterpolator
 
 from ..errors import FlumeInputError
-from ..scoring import log_force
+from ..scoring import log_force, rms  # one RMS of log residuals for both rounds
 from . import features as F
 from .causes import features_columns
-from .stats import rms  # noqa: F401  (one RMS of log residuals for both rounds)
 
 CHI2_95 = 3.841          # chi^2(1) 95 % quantile: where a profile likelihood "closes"
 GRID_POINTS = 60000      # a joint scan's size: each axis refined between its nodes to fit it

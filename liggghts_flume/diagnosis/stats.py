@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import optimize, stats
 
-from ..scoring import FORCE_FLOOR_N, log_force  # noqa: F401  (one home: scoring.py)
+from ..scoring import FORCE_FLOOR_N, log_force, rms  # noqa: F401  (one home: scoring.py)
 
 
 def pooled_variance(groups) -> tuple[float, int]:
@@ -195,11 +195,6 @@ def held_out(data: Data, p: Predictions, folds=None) -> tuple[np.ndarray, list]:
                      "estimate": ft.estimate})
     return res, fits
 
-
-def rms(x) -> float:
-    x = np.asarray(x, float)
-    x = x[np.isfinite(x)]
-    return float(np.sqrt(np.mean(x * x))) if x.size else math.nan
 
 
 def bootstrap_gain(data: Data, baseline: Predictions, p: Predictions, *, n_boot: int = 400,
