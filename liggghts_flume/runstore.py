@@ -42,7 +42,7 @@ import re
 import shutil
 import time
 from dataclasses import dataclass
-from datetime import datetime, timezone
+from datetime import datetime, timedelta, timezone
 from pathlib import Path
 from typing import Callable
 
@@ -88,6 +88,17 @@ def file_sha256(path: Path) -> str:
         for block in iter(lambda: f.read(1 << 20), b""):
             h.update(block)
     return h.hexdigest()
+
+
+def start_stamp_utc() -> str:
+    """The start of a batch of runs in the manifests' format (``created_utc``, whole seconds),
+    waited for: now rounded up to the next whole second.  A run finished before the call then
+    has ``created_utc`` < it, and one finished after >= it; with the time truncated instead, a
+    run of the batch before, made in the same second, counted as made by this one."""
+    now = datetime.now(timezone.utc)
+    wait = 1.0 - now.microsecond / 1e6
+    time.sleep(wait)
+    return (now.replace(microsecond=0) + timedelta(seconds=1)).isoformat(timespec="seconds")
 
 
 @dataclass(frozen=True)

@@ -266,3 +266,20 @@ def test_a_changed_input_writer_that_writes_the_same_files_reuses_the_run(tmp_pa
     assert again.path == first.path
     assert again.manifest["created_utc"] == first.manifest["created_utc"]
     assert sorted(p.name for p in store.root.glob("flume-*")) == [first.path.name]
+
+
+def test_a_batch_start_stamp_tells_runs_made_before_it_from_runs_made_after_it():
+    """created_utc has whole seconds: a run finished in the second a sweep starts must count
+    as reused, and one finished after the start as computed (a sweep once counted a run of the
+    sweep before, made in the same second, as its own)."""
+    from datetime import datetime, timezone
+
+    from liggghts_flume.runstore import start_stamp_utc
+
+    def created():                    # as RunStore._finish stamps a manifest
+        return datetime.now(timezone.utc).isoformat(timespec="seconds")
+
+    before = created()
+    stamp = start_stamp_utc()
+    after = created()
+    assert before < stamp <= after

@@ -26,7 +26,6 @@ import os
 import time
 from concurrent.futures import as_completed
 from dataclasses import dataclass, field, replace
-from datetime import datetime, timezone
 from pathlib import Path
 from typing import Callable, Iterator, Sequence
 
@@ -37,7 +36,7 @@ from ..experiments.retry import (RETRY_TIMESTEP_SAFETY, finished_run, retry_scen
                                  run_or_retry, run_path)
 from ..errors import CampaignFailed, FlumeInputError, Interrupted, StonesLost, check_int  # noqa: F401
 from ..pool import LocalPool, Outcome  # noqa: F401  (the one local pool: pool.py)
-from ..runstore import RunStore
+from ..runstore import RunStore, start_stamp_utc
 from ..scenario import Scenario
 from .grid import scenario_keys, spread_settle_groups
 from .results import finish_in_progress, runs_table, write_in_progress, write_results
@@ -237,7 +236,7 @@ def run_campaign(scenarios: Sequence[Scenario], *, out: Path | str = "results/ca
         raise FlumeInputError("scenarios", "...", "distinct (cluster, angle, offset, shape, seed)")
     start = time.monotonic()
     already = sum(finished_run(s, store) is not None for s in scenarios)
-    started_utc = datetime.now(timezone.utc).isoformat(timespec="seconds")
+    started_utc = start_stamp_utc()    # a run made before it is reused, after it computed
     workers = executor.workers
 
     bar = None

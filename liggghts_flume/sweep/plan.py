@@ -29,7 +29,6 @@ import itertools
 import os
 import time
 from dataclasses import dataclass, field
-from datetime import datetime, timezone
 from pathlib import Path
 
 import pandas as pd
@@ -39,7 +38,7 @@ from ..campaign.execute import DaskExecutor, LocalPool
 from ..campaign.results import (finish_in_progress, write_csv_atomic, write_in_progress,
                                 write_json_atomic)
 from ..errors import FlumeInputError, RunsFailed, check_choice, check_int
-from ..runstore import RunStore
+from ..runstore import RunStore, start_stamp_utc
 from ..scenario_file import SECTIONS, ScenarioFile, canonical_toml, read_toml, scenario_from_dict
 from .rows import ROW_COLUMNS, sweep_row
 
@@ -180,7 +179,7 @@ def run_sweep(plan: SweepPlan, out: Path | str, *, store: Path | str | None = No
     out.mkdir(parents=True, exist_ok=True)
     store_root = str(Path(store or plan.run.get("store", "runs")).resolve())
     executor = executor or executor_for(plan)
-    started = datetime.now(timezone.utc).isoformat(timespec="seconds")
+    started = start_stamp_utc()        # a run made before it is reused, after it computed
     t0 = time.monotonic()
     rows, failures = [], []
     calls = [(c.scenario_file, store_root, profile) for c in plan.cases]
