@@ -1,8 +1,9 @@
 """Hidden effects for the round-2 criticism, with LIGGGHTS on the small scenario.
 
-Synthetic "measured" data: each cell's three tests are flume runs of their own (packings the
-baseline never sees), with the planted causes switched on -- a run cause in the runs, a pad
-cause in how they are read -- times the lab's scatter.  Each planted value is drawn afresh from a
+Synthetic "measured" data, planted by ``synthesize`` (what ``flume synthesize`` runs): each
+cell's three tests are flume runs of their own (packings the baseline never sees), with the
+planted causes switched on -- a run cause in the runs, a pad cause in how they are read --
+times the lab's scatter.  Each planted value is drawn afresh from a
 range (the seed is printed, so a failure can be replayed); only the CSV reaches the criticism,
 which must select the planted causes and estimate them.
 
@@ -23,6 +24,7 @@ friction 1.5; single-run SD 0.51 in log force against 0.34 in the paper's runs).
 out until a scenario is shown, from its own runs, to move the cells by more than its scatter.
 """
 
+import json
 import math
 import random
 import shutil
@@ -33,12 +35,11 @@ import pytest
 
 from liggghts_flume.diagnosis import features as F
 from liggghts_flume.diagnosis.causes import get_cause
-from liggghts_flume.diagnosis.joint import is_run_cause
 from liggghts_flume.diagnosis.round2 import criticize
 from liggghts_flume.diagnosis.scenarios import get_scenario
-from liggghts_flume.diagnosis.synthesize import measured_log_sd
+from liggghts_flume.diagnosis.synthesize import measured_log_sd, synthesize
 from liggghts_flume.diagnosis.variants import ensure_runs
-from postproc.pad_response import PadModel, PadSignal
+from postproc.pad_response import BASE_CAPACITY_PA, WALL_CAPACITY_PA, PadModel, PadSignal
 from postproc.run import FlumeRunResult
 
 from .seeds import fresh_seed
@@ -75,29 +76,23 @@ def _features(store, sc, variants=None):
     return F.collect_features([r for _, r in done], cache_dir=f"{store}/.features")
 
 
-def _synthetic_runs(store, sc, planted, seed):
-    """The three tests a cell's runs (new packings, the planted run causes), per pad:
+def _synthesized(store, sc, planted, seed, path):
+    """``flume synthesize``'s CSV with ``planted`` (run causes in new packings, pad causes in
+    their reading, times the lab's scatter) at ``path``, and the runs it read, per pad:
     (configuration, test, location, capacity in Pa, PadSignal)."""
-    scen, keys = [], []
-    for cfg in sc.configurations:
-        for k, s in enumerate(sc.synthetic_seeds(seed), 1):
-            x = sc.scenario(*cfg, s)
-            for name, value in planted.items():
-                if is_run_cause(name):
-                    x = get_cause(name).apply_run(x, value)
-            scen.append(x)
-            keys.append((cfg, k))
-    done = ensure_runs(scen, store_root=store)
+    truth = path.with_suffix(".truth.json")
+    synthesize(planted, sc, seed=seed, out=path, truth=truth, store_root=store)
+    dirs = iter(json.loads(truth.read_text())["run_dirs"])
     out = []
-    for (cfg, k), (_, run) in zip(keys, done):
-        assert not isinstance(run, Exception), run
-        r = FlumeRunResult(run)
-        for loc, padname in F.LOCATION_PAD.items():
-            if padname not in r.pads or loc not in sc.locations(cfg[2]):
-                continue
-            cap = 345e3 if loc == "wall" else 138e3
-            out.append((cfg, k, loc, cap, PadSignal.from_run(r, padname)))
-    return out
+    for cfg in sc.configurations:
+        for k in range(1, len(sc.synthetic_seeds(seed)) + 1):
+            r = FlumeRunResult(next(dirs))
+            for loc, padname in F.LOCATION_PAD.items():
+                if padname not in r.pads or loc not in sc.locations(cfg[2]):
+                    continue
+                cap = WALL_CAPACITY_PA if loc == "wall" else BASE_CAPACITY_PA
+                out.append((cfg, k, loc, cap, PadSignal.from_run(r, padname)))
+    return path, out
 
 
 def _pad(planted) -> dict:
@@ -138,19 +133,6 @@ def _run_effect_in_se(planted_runs, baseline_runs) -> float:
     return float(np.sqrt(np.mean(m ** 2)) / (measured_log_sd() / math.sqrt(3)))
 
 
-def _measured(runs, planted, seed, path):
-    """Three tests a cell: the synthetic runs read by the planted pad, times the lab's
-    scatter."""
-    rng = np.random.default_rng(seed)
-    sd = measured_log_sd()
-    rows = [(cfg[0], cfg[1], cfg[2], loc, k,
-             sig.expected_peak(PadModel(capacity_pa=cap, **_pad(planted)))
-             * math.exp(rng.normal(0, sd))) for cfg, k, loc, cap, sig in runs]
-    pd.DataFrame(rows, columns=["cluster", "angle_deg", "offset_m", "location", "test",
-                                "force_N"]).to_csv(path, index=False)
-    return path
-
-
 # The planted scan rate must move the cells by this many standard errors of a cell mean (RMS).
 # Measured on 2026-12-21 on two sets of synthetic packings (seeds 6176 and 87) x 20 noise draws
 # a rate: the rate was selected first in all 200 draws at 3.5-13 Hz (effect 4.0-9.0 SE), in
@@ -178,13 +160,13 @@ def test_a_planted_scan_rate_is_found(store, tmp_path):
     seed = _seed()
     sc = get_scenario("small")
     feats = _features(store, sc)
-    runs = _synthetic_runs(store, sc, {}, seed)
-    rate = math.exp(random.Random(seed).uniform(math.log(3.0), math.log(30.0)))
+    rate = float(f"{math.exp(random.Random(seed).uniform(math.log(3.0), math.log(30.0))):.4g}")
+    measured, runs = _synthesized(store, sc, {"sensor_scan_rate": rate}, seed,
+                                  tmp_path / "m.csv")
     effect = _effect_in_se(runs, {"sensor_scan_rate": rate})
     above = effect >= MIN_SCAN_EFFECT_SE
     print(f"replay: seed {seed}, sensor_scan_rate {rate:.3g} Hz, effect {effect:.2f} SE "
           f"({'above' if above else 'below'} the {MIN_SCAN_EFFECT_SE} SE bar)")
-    measured = _measured(runs, {"sensor_scan_rate": rate}, seed, tmp_path / "m.csv")
     rep = criticize(feats, tmp_path / "report", measured_path=measured, fold_by="offset_m",
                     candidates=["sensor_window", "sensor_scan_rate", "sensor_response_time",
                                 "sensor_capacity"], figures=False)
@@ -237,14 +219,14 @@ def test_a_planted_landing_pad_restitution_is_found(store, tmp_path):
     feats = _features(store, sc, {LANDING_CAUSE: [v for v in sc.grid(cause)
                                                   if v != base_value]})
     rng = PLAUSIBLE[LANDING_CAUSE]
-    value = random.Random(seed).uniform(rng.lo, rng.hi)
-    runs = _synthetic_runs(store, sc, {LANDING_CAUSE: value}, seed)
-    effect = _run_effect_in_se(runs, _synthetic_runs(store, sc, {}, seed))
+    value = float(f"{random.Random(seed).uniform(rng.lo, rng.hi):.4g}")
+    measured, runs = _synthesized(store, sc, {LANDING_CAUSE: value}, seed, tmp_path / "m.csv")
+    _, unplanted = _synthesized(store, sc, {}, seed, tmp_path / "none.csv")
+    effect = _run_effect_in_se(runs, unplanted)
     above = effect >= MIN_LANDING_EFFECT_SE
     print(f"replay: seed {seed}, {LANDING_CAUSE} {value:.3f} (baseline {base_value:.3f}), "
           f"effect {effect:.2f} SE ({'above' if above else 'below'} the "
           f"{MIN_LANDING_EFFECT_SE} SE bar)")
-    measured = _measured(runs, {}, seed, tmp_path / "m.csv")
     rep = criticize(feats, tmp_path / "report", measured_path=measured, fold_by="angle_deg",
                     candidates=[LANDING_CAUSE, "sensor_window", "sensor_scan_rate",
                                 "sensor_capacity"], figures=False)

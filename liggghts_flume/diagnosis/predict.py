@@ -1,7 +1,10 @@
 """Runs and observations: what the model predicts for each measured cell.
 
 An *observation* is the sensed peak force (N) of one finished run on the wall pad and on the
-landing pad before the wall (``base_pad_wall``), for a given sensor model.  Runs come from
+landing pad before the wall (``base_pad_wall``), for a given pad model: its expected peak over
+the frame phase (``postproc.pad_response.PadSignal.expected_peak``), the reading the features
+table holds for every pad model of its grid, so that data planted here and the criticism's
+predictions are the same reading of a run.  Runs come from
 the run store (a finished run is reused, never recomputed); missing ones run in a process
 pool, one LIGGGHTS per worker, with a progress bar.
 """
@@ -38,7 +41,7 @@ def observe(run_dir: Path | str, sensors: Sequence[SensorSettings]) -> list[dict
             if pad not in result.pads:
                 row[loc] = math.nan
                 continue
-            row[loc] = float(result.sense(pad, s.sensor(loc)).peak_N)
+            row[loc] = float(result.expected_peak(pad, s.sensor(loc)))
         out.append(row)
     return out
 

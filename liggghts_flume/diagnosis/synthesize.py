@@ -2,7 +2,8 @@
 
 Each cell gets three tests, as in the lab.  Each test is its own flume run (a new random
 packing: seeds ``DiagnosisScenario.synthetic_seeds(seed)``, never the baseline's) with the
-effects switched on, observed by the pad model with the sensor effects switched on, times a
+effects switched on, read by the pad model with the pad effects switched on (the expected
+peak over the frame phase, as the criticism's features read every run), times a
 lognormal measurement error whose SD is the relative scatter of the paper's tests (Tables 2-3,
 pooled in log: ``MEASURED_LOG_SD``).  The CSV has the schema of inputs/measured and says
 nothing of the effects; they go to the truth file only.
