@@ -111,7 +111,7 @@ def design_loads(result, response_times_s=RESPONSE_TIMES_S) -> dict:
     t = result.forces["t_s"].to_numpy()
     loads = wall_loads(t, result.normal_force("wall_pad"), response_times_s)
     # the energy crossing the toe: none can cross a wall standing at the toe (None, not 0 J)
-    at_toe = float(result.params["flume"]["wall_offset_m"]) <= 0.0
+    at_toe = result.flume.wall_offset_m <= 0.0
     loads["impact_energy_J"] = (None if at_toe
                                 else float(arrivals(result)["kinetic_energy_at_toe_J"]))
     return {"loads": loads, "validated_by": {k: validation_of(k) for k in loads},

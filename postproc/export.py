@@ -56,12 +56,6 @@ def door_angle_deg(t_s: float) -> float:
     return DOOR_OPEN_ANGLE_DEG * min(max(t_s, 0.0), DOOR_OPEN_TIME_S) / DOOR_OPEN_TIME_S
 
 
-def _flume(result):
-    from liggghts_flume.geometry import Flume
-
-    return Flume(**result.params["flume"])
-
-
 def _pad_frame(result, pad: str, sensor: TactileSensor, sensed, t: float, snaps) -> tuple:
     """(pressure_Pa per cell, raw_force_N per cell) of ``pad`` at export time ``t``."""
     info = result.pads[pad]
@@ -129,7 +123,7 @@ def export_run(run_dir: Path | str, out: Path | str | None = None, *, every: int
         raise ReadError(f"{result.path / 'particles.txt'}: no frames")
     times = np.sort(particles["t_s"].unique())
     times = times[times >= -1e-9][::every]
-    flume = _flume(result)
+    flume = result.flume
 
     # meshes: the static parts once, the door per frame
     names = [m["name"] for m in result.parts["meshes"]]

@@ -41,7 +41,7 @@ def locked_load(result, tail_s: float = 0.2) -> dict:
     # surface had its own material had the flume surface's friction on both)
     mu_bed = float(c.get("sheet_friction_input", c["wall_friction_input"]))
     mu_wall = float(c.get("wall_pad_friction_input", c["wall_friction_input"]))
-    angle = float(result.params["flume"]["slope_angle_deg"])
+    angle = float(result.flume.slope_angle_deg)
     corner = 90.0 - angle
     phi = math.degrees(math.atan(mu_bed)) + math.degrees(math.atan(mu_wall))
     return {"locked_wall_load_N": float(f[tail].mean()), "cluster_weight_N": weight,
@@ -58,7 +58,7 @@ def _clump_weight(result) -> float:
 def arrivals(result) -> dict:
     """Stones that reach the wall, their approach speed, and the energy crossing the toe."""
     b = result.bodies.sort_values(["id", "t_s"])
-    offset = float(result.params["flume"]["wall_offset_m"])
+    offset = float(result.flume.wall_offset_m)
     radius = b["radius"] if "radius" in b else 0.024
     b = b.assign(speed=np.sqrt(b["vx"] ** 2 + b["vy"] ** 2 + b["vz"] ** 2),
                  front=b["x"] + radius)
@@ -98,8 +98,8 @@ def mechanisms_table(run_dirs) -> "pd.DataFrame":
         r = FlumeRunResult(d)
         p, c = r.params, r.params["contact"]
         rows.append({"run_key": r.manifest["key"], "cluster": p["cluster"], "shape": p["shape"],
-                     "angle_deg": float(p["flume"]["slope_angle_deg"]),
-                     "offset_m": float(p["flume"]["wall_offset_m"]), "seed": int(p["seed"]),
+                     "angle_deg": float(r.flume.slope_angle_deg),
+                     "offset_m": float(r.flume.wall_offset_m), "seed": int(p["seed"]),
                      "normal_law": c.get("normal_law", "hooke"),
                      "rolling_model": c.get("rolling_model", "epsd2"),
                      "spheres_per_clump": int(p.get("spheres_per_clump", 12)),

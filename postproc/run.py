@@ -84,6 +84,24 @@ class FlumeRunResult:
     def params(self) -> dict:
         return self.manifest["parameters"]
 
+    @cached_property
+    def flume(self):
+        """The run's flume (a :class:`liggghts_flume.geometry.Flume`: slope angle, wall
+        offset, bed, sizes in m and deg), from its manifest."""
+        from liggghts_flume.geometry import Flume
+
+        try:
+            return Flume(**self.params["flume"])
+        except (KeyError, TypeError) as err:
+            raise ReadError(f"{self.path}: the manifest's flume parameters do not make a "
+                            f"Flume ({err})") from None
+
+    @property
+    def cluster_name(self) -> str:
+        """Table 1's cluster (C1, C2) or the name of a scenario file's own cluster."""
+        c = self.params["cluster"]
+        return c if isinstance(c, str) else c["name"]
+
     @property
     def mesh_names(self) -> list[str]:
         return [m["name"] for m in self.parts["meshes"]]

@@ -42,16 +42,15 @@ def flume_summary(result: FlumeRunResult, wall_sensor: TactileSensor | None = No
                   base_sensor: TactileSensor | None = None) -> dict:
     p = result.params
     m = result.manifest
-    angle, offset = p["flume"]["slope_angle_deg"], p["flume"]["wall_offset_m"]
+    angle, offset = result.flume.slope_angle_deg, result.flume.wall_offset_m
     t = result.forces["t_s"].to_numpy()
     raw = result.normal_force("wall_pad")
     wall = result.sense("wall_pad", wall_sensor)
-    # a cluster of a scenario file's own is a ClusterSpec (its parameters), Table 1's a name
-    cluster = p["cluster"] if isinstance(p["cluster"], str) else p["cluster"]["name"]
+    cluster = result.cluster_name
     measured = measured_cell(cluster, angle, offset, "wall")
     out = {
         "cluster": cluster, "angle_deg": angle, "offset_m": offset, "shape": p["shape"],
-        "seed": p["seed"], "bed": p["flume"]["bed"],
+        "seed": p["seed"], "bed": result.flume.bed,
         # the expected peak over the frame phase (postproc.pad_response), as the diagnosis
         "impact_force_N": round(result.expected_peak("wall_pad", wall_sensor), 3),
         "impact_force_phase0_N": round(wall.peak_N, 3),

@@ -95,9 +95,9 @@ def run_identity(result) -> dict:
     # runs written before the run-out floor was its own material had one surface material:
     # their run-out values are the flume's (the deck gave every mesh type 2)
     return {"run_key": m["key"], "cluster": p["cluster"],
-            "angle_deg": float(p["flume"]["slope_angle_deg"]),
-            "offset_m": float(p["flume"]["wall_offset_m"]), "shape": p["shape"],
-            "seed": int(p["seed"]), "bed": p["flume"]["bed"],
+            "angle_deg": float(result.flume.slope_angle_deg),
+            "offset_m": float(result.flume.wall_offset_m), "shape": p["shape"],
+            "seed": int(p["seed"]), "bed": result.flume.bed,
             "friction": _r(c.get("friction")), "wall_friction": _r(wall_mu),
             "restitution": _r(c.get("restitution_input")), "wall_restitution": _r(wall_e),
             "rolling_friction": _r(pc.get("rolling_friction")),

@@ -4,9 +4,8 @@ run list read with :func:`postproc.mechanisms.mechanisms_table`."""
 
 from __future__ import annotations
 
-import json
-
 from postproc.mechanisms import mechanisms_table
+from postproc.run import FlumeRunResult
 
 from .variants import finished_flume_runs
 
@@ -21,8 +20,8 @@ def main(argv=None) -> int:
     a = p.parse_args(argv)
     runs = []
     for d in finished_flume_runs(a.store, paper_only=True):
-        f = json.loads((d / "manifest.json").read_text())["parameters"]["flume"]
-        if (f["slope_angle_deg"] == 60.0 and f["wall_offset_m"] == 0.0) or f["wall_offset_m"] == 0.6:
+        f = FlumeRunResult(d).flume
+        if (f.slope_angle_deg == 60.0 and f.wall_offset_m == 0.0) or f.wall_offset_m == 0.6:
             runs.append(d)
     table = mechanisms_table(runs)
     table.to_csv(a.out, index=False, float_format="%.5g")

@@ -41,9 +41,9 @@ def flow_at_wall(result, window_m: float = FLOW_WINDOW_M) -> dict:
     (mass / length) * mean v_x^2, with its parts."""
     b = result.bodies
     p = result.params
-    offset = float(p["flume"]["wall_offset_m"])
-    angle = math.radians(float(p["flume"]["slope_angle_deg"]))
-    width = float(p["flume"]["width_m"])
+    offset = result.flume.wall_offset_m
+    angle = math.radians(result.flume.slope_angle_deg)
+    width = result.flume.width_m
     rho = float(p["contact"]["density_kg_m3"])
     x = b["x"].to_numpy()
     vx = b["vx"].to_numpy()
