@@ -9,7 +9,7 @@ STAMP   := $(VENV)/.installed
 SUDO    := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 APT     := DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get
 
-.PHONY: calibrate-clumps campaign-rounded campaign-faceted screen false-inclusion recalibrate install system-deps demo worked-example test test-package test-diagnosis test-slow meshes calibrate bench bench-campaign campaign campaign-small campaign-extended diagnose diagnose-rerun diagnose-round1 diagnose-small clean distclean
+.PHONY: calibrate-clumps campaign-rounded campaign-faceted screen false-inclusion recalibrate install system-deps demo worked-example test test-package test-diagnosis test-slow meshes calibrate bench bench-campaign campaign campaign-small campaign-extended diagnose diagnose-rerun diagnose-paper diagnose-small clean distclean
 
 ## system-deps: LIGGGHTS (Debian's liggghts) and the GL/EGL libraries off-screen pyvista needs;
 ##              liggghts recommends paraview, whose pvpython renders need xvfb: it comes with
@@ -90,11 +90,14 @@ false-inclusion: install
 recalibrate: install
 	$(FLUME) recalibrate
 
-## diagnose-round1: the first model criticism (one cause at a time, run from the store)
-diagnose-round1: install
-	$(FLUME) diagnose --scenario paper --out results/diagnosis-round1
+## diagnose-paper: the whole criticism on Tables 2-3 from the run store: the campaign's sphere
+##                 runs as the baseline, the paper scenario's run-cause variants run where
+##                 missing (96 runs, about 1.5 h on 2 cores), features, selection
+diagnose-paper: install
+	$(FLUME) diagnose --scenario paper --out results/diagnosis-paper
 
-## diagnose-small: the same on synthetic data of the small scenario with a planted effect
+## diagnose-small: the whole criticism on synthetic data of the small scenario with a planted
+##                 effect (about 90 small runs, 10-20 min on 2 cores; reused after)
 diagnose-small: install
 	$(FLUME) synthesize --effect rolling_friction=0.45 --scenario small --seed 7 \
 	    --out results/diagnosis-small/measured.csv --truth results/diagnosis-small/truth.json

@@ -21,6 +21,7 @@ import pytest
 from liggghts_flume.diagnosis import (REGISTRY, diagnose, get_cause, get_scenario,
                                       parse_effects, read_measured, synthesize)
 from liggghts_flume.diagnosis import stats
+from liggghts_flume.diagnosis.diagnose import check_causes
 from liggghts_flume.errors import FlumeInputError, ReadError
 
 from .seeds import fresh_seed
@@ -168,50 +169,7 @@ def test_bad_measured_csv_is_refused(tmp_path, case, words):
     assert words in str(e.value)
 
 
-# --- statistics on known curves (no LIGGGHTS) -----------------------------------------
-
-def _linear_world(theta_true, n_cells=12, s_lab=0.1, s_seed=0.1, seed=0):
-    """Predictions linear in theta with cell-specific slopes; data at theta_true + noise."""
-    rng = np.random.default_rng(seed)
-    slopes = rng.uniform(-2.0, 2.0, n_cells)
-    values = [0.0, 0.25, 0.5, 0.75, 1.0]
-    mu0 = rng.uniform(2.0, 5.0, n_cells)
-    mu = np.array([mu0 + slopes * v for v in values])
-    n = np.full_like(mu, 3.0)
-    p = stats.Predictions("x", "continuous", values, mu, n, baseline_index=1)
-    sd = math.sqrt(s_lab ** 2 / 3 + s_seed ** 2 / 3)
-    y = mu0 + slopes * theta_true + rng.normal(0, sd, n_cells)
-    folds = np.array([0, 1] * (n_cells // 2))
-    data = stats.Data(y, np.full(n_cells, 3.0), s_lab ** 2, s_seed ** 2, folds)
-    base = stats.Predictions("baseline", "categorical", ["baseline"], mu[1][None, :],
-                             n[1][None, :])
-    return data, p, base
-
-
-def test_fit_recovers_a_parameter_between_grid_values_with_an_interval():
-    data, p, base = _linear_world(0.62)
-    f = stats.fit(data, p)
-    assert f.estimate == pytest.approx(0.62, abs=0.05)
-    assert f.ci[0] <= 0.62 <= f.ci[1] and f.ci[1] - f.ci[0] < 0.2
-
-
-def test_discrepancy_test_has_its_nominal_false_alarm_rate_and_finds_an_effect():
-    # data from the baseline itself: p < 0.05 in about 5 % of 400 worlds
-    p_none = [stats.discrepancy(*_linear_world(0.25, seed=k)[::2])["p_value"]
-              for k in range(400)]
-    assert 0.025 < np.mean(np.array(p_none) < 0.05) < 0.08
-    data, p, base = _linear_world(0.9, seed=1)
-    assert stats.discrepancy(data, base)["p_value"] < 1e-6
-
-
-def test_held_out_gain_is_positive_for_the_true_cause():
-    data, p, base = _linear_world(0.9, seed=2)
-    res, fits = stats.held_out(data, p)
-    before = stats.rms(data.y - base.mu[0])
-    assert stats.rms(res) < 0.5 * before
-    lo, hi = stats.bootstrap_gain(data, base, p, n_boot=100)
-    assert 0.0 < lo <= hi
-
+# --- the noise model (no LIGGGHTS) ----------------------------------------------------
 
 def test_pooled_variance_of_groups():
     v, dof = stats.pooled_variance([np.array([1.0, 3.0]), np.array([2.0, 2.0, 2.0])])
@@ -275,15 +233,17 @@ def test_a_hidden_effect_is_found(cause, diag_store, tmp_path):
              "--store", diag_store)
     assert r.returncode == 0, r.stderr[-2000:]
     rep = json.loads((out / "report.json").read_text())
-    assert (out / "report.md").is_file() and (out / "residuals.png").is_file()
-    assert rep["discrepancy_detected"] and rep["p_value"] < 0.05
-    assert rep["best_cause"] == cause, rep["ranking"][:3]
-    top = rep["ranking"][0]
-    assert close_enough(cause, top["estimate"], value), (top["estimate"], top["ci"], value)
-    # a positive gain on held-out cells (its bootstrap interval is reported, not asserted:
-    # with 3 + 6 cells in the two folds it is wide)
-    assert rep["gain"]["before"] > rep["gain"]["after"]
-    assert len(rep["gain"]["ci"]) == 2 and rep["gain"]["ci"][0] <= rep["gain"]["ci"][1]
+    assert (out / "report.md").is_file() and (out / "selection_path.png").is_file()
+    # the whole method ran: the power statement, the discrepancy, the selection
+    assert rep["power"][cause]["visible"], rep["power"][cause]
+    assert rep["discrepancy"]["detected"] and rep["discrepancy"]["p_value"] < 0.05
+    first = rep["steps"][0]
+    assert first["kept"] and first["added_causes"][0] == cause, first
+    assert close_enough(cause, rep["selected"][0]["estimate"], value), (rep["selected"][0],
+                                                                          value)
+    path = rep["selection_path"]
+    assert path[-1]["heldout_log_rmse"] < path[0]["heldout_log_rmse"]
+    assert "selected: " + cause in r.stdout
 
 
 for _t in (test_a_hidden_effect_is_found,):
@@ -297,9 +257,18 @@ def test_nothing_planted_gives_no_significant_discrepancy(diag_store, tmp_path):
     csv, out = tmp_path / "measured.csv", tmp_path / "report"
     synthesize({}, "small", seed=11, out=csv, store_root=diag_store)
     rep = diagnose(csv, "small", out_dir=out, store_root=diag_store)
-    assert not rep["discrepancy_detected"] and rep["p_value"] >= 0.05
-    assert rep["best_cause"] is None
+    assert not rep["discrepancy"]["detected"] and rep["discrepancy"]["p_value"] >= 0.05
+    assert rep["selected"] == []
     assert "No significant discrepancy" in (out / "report.md").read_text()
+
+
+def test_a_cause_the_joint_fits_cannot_try_is_refused_by_name():
+    assert check_causes(["sensor_window", "rolling_friction", "sensor_window"]) == [
+        "sensor_window", "rolling_friction"]
+    with pytest.raises(FlumeInputError, match="nosuch"):
+        check_causes(["nosuch"])
+    with pytest.raises(FlumeInputError, match="bed.*joint fits"):
+        check_causes(["bed"])
 
 
 def test_one_scenario_run_under_two_deck_digests_is_read_once(tmp_path):
@@ -374,33 +343,3 @@ def test_a_recalibrated_variant_carries_its_heap_calibration_and_whether_it_hit_
             assert got["repose_deg"] == want["simulated_repose_deg"]
             assert got["within_tolerance"] == want.get("within_tolerance")
     assert heap_calibration("rolling_model", "nosuch", "clumps", baseline=False) is None
-
-
-def test_a_scenario_states_what_it_can_see_before_fitting():
-    """The power of a cause: its largest effect on the cells in SE of a measured cell mean; a
-    run cause's variant packings add a noise floor that is taken off before it counts."""
-    from liggghts_flume.diagnosis.power import MIN_VISIBLE_SE, cause_power, unseen
-    from liggghts_flume.diagnosis.stats import Data, Predictions
-
-    data = Data(np.zeros(4), np.full(4, 3.0), 0.09, 0.04, np.array([0, 0, 1, 1]))
-    se = math.sqrt(0.09 / 3)
-
-    def pred(shift, n_variant):
-        return Predictions("c", "continuous", [0.1, 0.2, 0.4],
-                           [np.zeros(4), np.zeros(4), np.full(4, shift)],
-                           [np.full(4, n_variant), np.full(4, 3.0), np.full(4, n_variant)],
-                           baseline_index=1)
-
-    strong = cause_power(pred(0.5, 3.0), data, needs_runs=False)
-    assert strong["effect_se"] == pytest.approx(0.5 / se) and strong["at"] == 0.4
-    assert strong["noise_floor_se"] == 0.0 and strong["visible"] and strong["cells_above_2se"] == 4
-    weak = cause_power(pred(0.1, 3.0), data, needs_runs=False)
-    assert weak["effect_se"] == pytest.approx(0.1 / se) and not weak["visible"]
-    # 0.35 in log is 2.02 SE, but one variant packing a value against three baseline ones
-    # brings sqrt(0.04 (1 + 1/3)) / se = 1.33 SE of packing scatter: 1.52 SE above it
-    run = cause_power(pred(0.35, 1.0), data, needs_runs=True)
-    assert run["effect_se"] > MIN_VISIBLE_SE and not run["visible"]
-    assert run["noise_floor_se"] == pytest.approx(math.sqrt(0.04 * (1 + 1 / 3)) / se)
-    assert run["effect_above_noise_se"] == pytest.approx(
-        math.sqrt((0.35 / se) ** 2 - run["noise_floor_se"] ** 2))
-    assert unseen({"a": strong, "b": weak, "c": run}) == ["b", "c"]

@@ -467,3 +467,60 @@ def test_a_cause_that_gains_under_one_held_out_scheme_only_is_not_kept(tmp_path)
     assert (step["p_family_by_scheme"]["angle_deg"] >= joint.ALPHA
             or step["gain_low_one_sided"]["angle_deg"] <= 0), step
     assert sel["selected"] == [], sel["steps"]
+
+
+def test_a_cause_s_power_is_its_largest_effect_on_the_cells_in_standard_errors(tmp_path):
+    """Before any fit the criticism states what each candidate can move: its largest RMS
+    effect on the cells over its searched values, in SE of a measured cell mean, with a run
+    cause's packing scatter (its own runs against the baseline's) reported and taken off."""
+    from liggghts_flume.diagnosis.power import MIN_VISIBLE_SE, cause_power, unseen
+
+    rng = np.random.default_rng(5)
+    cells = _cells()
+    t = _truth(rng, len(cells))
+    feats, meas = _tables(t, cells, {}, rng)
+    # a run cause with no effect at all: seed 1's sphere runs again, rolling friction 0.5
+    same = feats[(feats["shape"] == "spheres") & (feats["seed"] == 1)].assign(
+        run_key=lambda f: f["run_key"] + "-rf", rolling_friction=0.5)
+    feats = pd.concat([feats, same], ignore_index=True)
+    path = tmp_path / "measured.csv"
+    meas.to_csv(path, index=False)
+    mc, s2, _ = measured_cells(path)
+    data = joint.build(mc, feats, s2_lab=s2)
+    se = np.sqrt(s2 / mc["n_tests"].to_numpy(float))
+
+    # the shape, from the features table directly: clumps minus spheres, baseline pad
+    b = feats[(feats["frame"] == "integrate") & np.isclose(feats["window_s"], F.BASE_WINDOW_S)
+              & (feats["response_time_s"] == 0)
+              & np.isclose(feats["wall_capacity_kpa"], F.BASE_CAPACITY_KPA)
+              & ~feats["run_key"].str.endswith("-rf")]
+    m = b.assign(logF=np.log(b["peak_N"])).groupby(["shape", *joint.KEY])["logF"].mean()
+    key = pd.MultiIndex.from_frame(mc[joint.KEY])
+    d = m["clumps"].reindex(key).to_numpy() - m["spheres"].reindex(key).to_numpy()
+    shape = cause_power(data, "shape")
+    assert shape["at"] == "clumps"
+    assert shape["effect_se"] == pytest.approx(float(np.sqrt(np.mean((d / se) ** 2))))
+    floor = float(np.sqrt(np.mean(data.s2_seed * (1 / 3 + 1 / 3) / se ** 2)))
+    assert shape["noise_floor_se"] == pytest.approx(floor) and floor > 0
+    assert shape["effect_above_noise_se"] == pytest.approx(
+        math.sqrt(shape["effect_se"] ** 2 - floor ** 2))
+
+    # a pad cause re-reads the same runs: no floor; the longest window moves the most
+    window = cause_power(data, "sensor_window")
+    assert window["noise_floor_se"] == 0.0 and window["visible"]
+    assert window["at"] == pytest.approx(max(F.SENSOR_WINDOWS_S))
+
+    # a run cause that moves nothing: what it shows is one packing against the mean of
+    # three, inside its floor
+    rolling = cause_power(data, "rolling_friction")
+    one = b[(b["shape"] == "spheres") & (b["seed"] == 1)]
+    d1 = (one.assign(logF=np.log(one["peak_N"])).groupby(joint.KEY)["logF"].mean()
+          .reindex(key).to_numpy() - m["spheres"].reindex(key).to_numpy())
+    assert rolling["at"] == 0.5
+    assert rolling["effect_se"] == pytest.approx(float(np.sqrt(np.mean((d1 / se) ** 2))))
+    assert not rolling["visible"]
+    assert rolling["noise_floor_se"] == pytest.approx(
+        float(np.sqrt(np.mean(data.s2_seed * (1 + 1 / 3) / se ** 2))))
+    assert MIN_VISIBLE_SE == 2.0
+    assert unseen({"shape": shape, "sensor_window": window, "rolling_friction": rolling})[-1] \
+        == "rolling_friction"

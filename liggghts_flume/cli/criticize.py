@@ -37,6 +37,7 @@ def add_parser(sub) -> None:
 def cmd_criticize(a) -> int:
     from ..diagnosis import features as F
     from ..diagnosis.round2 import criticize
+    from .diagnose import summary_line
 
     if a.merge_store is not None and not Path(a.merge_store).is_dir():
         # a missing store is not an empty one: it would add nothing and say so as a success
@@ -89,8 +90,5 @@ def cmd_criticize(a) -> int:
               f"in the table under another key) -> {a.features}")
     df = F.read_features(a.features)
     rep = criticize(df, a.out, measured_path=a.measured, n_boot=a.bootstrap)
-    path = " -> ".join(["baseline"] + [s["cause"] for s in rep["selected"]])
-    last = rep["selection_path"][-1]
-    print(f"selected: {path}; held-out log-RMSE {rep['selection_path'][0]['heldout_log_rmse']:.3f}"
-          f" -> {last['heldout_log_rmse']:.3f}; report: {Path(a.out) / 'report.md'}")
+    print(summary_line(rep) + f"\nreport: {Path(a.out) / 'report.md'}")
     return 0

@@ -29,10 +29,14 @@ def add_parsers(sub) -> None:
                    "Tables 2-3 (with --scenario paper only)")
     p.add_argument("--scenario", default="small", help="small (reduced flume) or paper")
     p.add_argument("--out", required=True, help="report directory (report.md, report.json)")
-    p.add_argument("--causes", default=None, help="comma-separated subset of the registry")
+    p.add_argument("--causes", default=None,
+                   help="comma-separated candidates (default: rolling_friction, friction, "
+                        "restitution and the four pad causes)")
     p.add_argument("--workers", type=int, default=None)
     p.add_argument("--store", default="runs")
-    p.set_defaults(func=cmd_diagnose, outputs={"store": "dir", "out": "dir"}, counts=("workers",))
+    p.add_argument("--bootstrap", type=int, default=2000, help="bootstrap resamples (default 2000)")
+    p.set_defaults(func=cmd_diagnose, outputs={"store": "dir", "out": "dir"},
+                   counts=("workers", "bootstrap"))
 
 
 def cmd_synthesize(a) -> int:
@@ -50,7 +54,7 @@ def cmd_synthesize(a) -> int:
 
 def cmd_diagnose(a) -> int:
     from ..diagnosis import diagnose
-    from ..diagnosis.diagnose import read_measured
+    from ..diagnosis.diagnose import check_causes, read_measured
     from ..diagnosis.scenarios import get_scenario
 
     sc = get_scenario(a.scenario)
@@ -59,23 +63,30 @@ def cmd_diagnose(a) -> int:
                               f"Tables 2-3) has only cells of --scenario paper, not of "
                               f"{a.scenario!r} (flume synthesize makes one)")
     read_measured(a.measured, sc)          # the whole file checked before any run
-    causes = [c.strip() for c in a.causes.split(",")] if a.causes is not None else None
-    if causes:
-        from ..diagnosis.causes import get_cause
-
-        for c in causes:
-            if not c:                        # "a,,b": an empty name is no cause
-                raise FlumeInputError("--causes", a.causes, "a comma-separated list of causes")
-            get_cause(c)
+    causes = None
+    if a.causes is not None:
+        causes = [c.strip() for c in a.causes.split(",")]
+        if not all(causes):                  # "a,,b": an empty name is no cause
+            raise FlumeInputError("--causes", a.causes, "a comma-separated list of causes")
+        check_causes(causes)
     rep = diagnose(a.measured, a.scenario, out_dir=a.out, causes=causes, store_root=a.store,
-                   workers=a.workers)
-    g = rep["gain"] or {}
-    print(f"discrepancy: {'yes' if rep['discrepancy_detected'] else 'no'} "
-          f"(chi2 {rep['statistic']:.1f} / {rep['dof']} cells, p = {rep['p_value']:.3g}); "
-          f"best cause: {rep['best_cause']}"
-          + (f" = {rep['ranking'][0]['estimate']}" if rep["best_cause"] else "")
-          + (f"; gain {g['before'] - g['after']:.3f} in {g['metric']}" if g else "")
-          + (f"\nthis scenario cannot see: {', '.join(rep['cannot_see'])} (no value tried moves "
-             f"the cells by {rep['power_bar_se']:g} SE)" if rep.get("cannot_see") else "")
-          + f"\nreport: {Path(a.out) / 'report.md'}")
+                   workers=a.workers, n_boot=a.bootstrap)
+    print(summary_line(rep) + f"\nreport: {Path(a.out) / 'report.md'}")
     return 0
+
+
+def summary_line(rep: dict) -> str:
+    """What a criticism found, in three lines: the discrepancy, the selection, what the
+    scenario cannot see."""
+    d = rep["discrepancy"]
+    path = rep["selection_path"]
+    sel = ", ".join(f"{s['cause']} = {s['estimate']:.4g}" if not isinstance(s["estimate"], str)
+                    else f"{s['cause']} = {s['estimate']}" for s in rep["selected"])
+    out = (f"discrepancy: {'yes' if d['detected'] else 'no'} (chi2 {d['chi2']:.1f} / "
+           f"{d['dof']} cells, p = {d['p_value']:.3g})\n"
+           f"selected: {sel or 'nothing'}; held-out log-RMSE {path[0]['heldout_log_rmse']:.3f}"
+           f" -> {path[-1]['heldout_log_rmse']:.3f}")
+    if rep.get("cannot_see"):
+        out += (f"\nthis scenario cannot see: {', '.join(rep['cannot_see'])} (no value searched "
+                f"moves the cells by {rep['power_bar_se']:g} SE)")
+    return out

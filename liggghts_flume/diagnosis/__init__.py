@@ -3,7 +3,8 @@
 * :mod:`.causes` -- the registry of candidate causes (one small module each);
 * :mod:`.scenarios` -- where to look (``small``: a reduced flume for CI; ``paper``);
 * :func:`synthesize` -- measured-like data with effects planted (the truth kept apart);
-* :func:`diagnose` -- discrepancy test, fits, held-out ranking, gain, report.
+* :func:`diagnose` -- the runs a measured CSV needs, their features, the joint fits and
+  forward selection (``round2.criticize``), the report.
 """
 
 from .causes import REGISTRY, SensorSettings, cause_names, get_cause

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from scipy.stats import chi2 as chi2_dist
 
 from ..atomic import plain
 from ..errors import FlumeInputError
@@ -24,9 +25,11 @@ from ..scoring import FORCE_FLOOR_N, log_force
 from . import features as F
 from . import joint
 from .plausible import PLAUSIBLE, is_physical, judge, plausible
+from .power import MIN_VISIBLE_SE, cause_power, unseen
 from .stats import pooled_variance
 
 FOLD_BY = "cluster"
+SIGNIFICANCE = 0.05      # the discrepancy test's level
 
 
 def measured_cells(measured_path=None, fold_by: str = FOLD_BY
@@ -50,7 +53,11 @@ def measured_cells(measured_path=None, fold_by: str = FOLD_BY
 
 def criticize(features: pd.DataFrame, out_dir: Path | str | None = None, *,
               measured_path=None, n_boot: int = 2000, figures: bool = True,
-              fold_by: str = FOLD_BY, candidates: list[str] | None = None) -> dict:
+              fold_by: str = FOLD_BY, candidates: list[str] | None = None,
+              scenario: str = "paper", extra: dict | None = None) -> dict:
+    """The criticism of ``features`` against the measured cells (Tables 2-3 unless
+    ``measured_path``), held out by ``fold_by``; ``candidates`` default to every cause the
+    table can fit.  ``extra``: entries the caller adds to the report (the runs it made)."""
     t0 = time.monotonic()
     cells, s2_lab, lab_dof = measured_cells(measured_path, fold_by)
     folds = sorted(cells["fold"].astype(str).unique())
@@ -69,6 +76,7 @@ def criticize(features: pd.DataFrame, out_dir: Path | str | None = None, *,
         raise FlumeInputError("features", "no baseline runs",
                               "a features table with baseline runs of the measured cells")
     primary = shapes[0]      # spheres when they ran (the campaign's baseline shape)
+    power = scenario_power(data, names, shapes)
     for name in names:
         for shape in shapes:     # a clumps-only choice is fitted with clumps
             try:
@@ -95,7 +103,10 @@ def criticize(features: pd.DataFrame, out_dir: Path | str | None = None, *,
     base = joint.Model((), shape=primary)
     mu0, n0 = base.predict(data, [{}])
     res0 = data.y - mu0[0]
-    chi2_0 = float(np.nansum(joint.chi2_matrix(data, mu0, n0)))
+    chi2_cells = joint.chi2_matrix(data, mu0, n0)
+    chi2_0 = float(np.nansum(chi2_cells))
+    dof = int(np.isfinite(chi2_cells).sum())
+    p_disc = float(chi2_dist.sf(chi2_0, dof)) if dof else math.nan
     sel = joint.forward_selection(data, names, n_boot=n_boot, shape=primary)
     _mark_plausibility(sel)
     # the same selection with the physical causes only (no pad assumption): how much of the
@@ -124,8 +135,16 @@ def criticize(features: pd.DataFrame, out_dir: Path | str | None = None, *,
     by_shape = ({"clumps": clumps_selection(data, names, n_boot)}
                 if primary == "spheres" and "clumps" in shapes else {})
     report = {
+        "scenario": scenario,
         "measured": "Tables 2-3 (inputs/measured)" if measured_path is None else str(measured_path),
         "n_cells": int(data.y.size), "force_floor_N": FORCE_FLOOR_N,
+        "discrepancy": {"chi2": chi2_0, "dof": dof, "p_value": p_disc,
+                        "significance": SIGNIFICANCE,
+                        "detected": bool(p_disc < SIGNIFICANCE),
+                        "statistic": "chi2 of the baseline's standardized log residuals "
+                                     "against chi2(cells)",
+                        "pattern": describe_pattern(cells, "baseline_log_residual")},
+        "power": power, "power_bar_se": MIN_VISIBLE_SE, "cannot_see": unseen(power),
         "held_out": f"folds by {fold_by} (fitted on one fold's cells, judged on the other's)",
         "noise_model": {"s_lab_log": math.sqrt(s2_lab), "s_lab_dof": lab_dof,
                         "s_seed_log": math.sqrt(data.s2_seed)},
@@ -149,10 +168,42 @@ def criticize(features: pd.DataFrame, out_dir: Path | str | None = None, *,
         "n_runs": int(features["run_key"].nunique()),
         "n_boot": n_boot,
         "wallclock_s": round(time.monotonic() - t0, 1),
+        **(extra or {}),
     }
     if out_dir is not None:
         write(report, cells, Path(out_dir), figures=figures)
     return report
+
+
+def scenario_power(data, names: list[str], shapes: list[str]) -> dict:
+    """Each candidate's largest effect on the cells in standard errors (``power``), with the
+    stones as the first shape that has its runs; a candidate without runs is left out."""
+    out = {}
+    for name in names:
+        for shape in shapes:
+            try:
+                out[name] = {**cause_power(data, name, shape), "shape": shape}
+                break
+            except FlumeInputError:
+                continue
+    return out
+
+
+def describe_pattern(cells: pd.DataFrame, column: str) -> str:
+    """The residuals (log measured - log simulated, ``column``) in words: the overall factor,
+    and each key along which the mean residual changes by more than 0.2 (x1.22)."""
+    overall = float(cells[column].mean())
+    parts = [f"overall the simulation is {'below' if overall > 0 else 'above'} the "
+             f"measurement by a factor {math.exp(abs(overall)):.2f} (geometric mean)"]
+    for key, unit in (("angle_deg", " deg"), ("offset_m", " m"), ("location", ""),
+                      ("cluster", "")):
+        g = cells.groupby(key)[column].mean()
+        if len(g) > 1 and g.max() - g.min() > 0.2:
+            desc = ", ".join(f"{k}: x{math.exp(-v):.2f}" if isinstance(k, str)
+                             else f"{k:g}{unit}: x{math.exp(-v):.2f}" for k, v in g.items())
+            parts.append(f"simulated/measured by {key.removesuffix('_deg').removesuffix('_m')}"
+                         f" ({desc})")
+    return "; ".join(parts) + "."
 
 
 def _false_inclusion() -> dict | None:
@@ -415,14 +466,47 @@ def _cause_lines(causes: list[dict]) -> list[str]:
     return lines
 
 
+def _discrepancy_lines(r: dict) -> list[str]:
+    d = r.get("discrepancy")
+    if not d:
+        return []
+    verdict = ("The baseline is significantly off" if d["detected"] else
+               "No significant discrepancy")
+    return ["## What is wrong", "",
+            f"{verdict}: chi² {d['chi2']:.1f} on {d['dof']} cells, p = {d['p_value']:.3g} "
+            f"(level {d['significance']:g}). {d['pattern'][0].upper()}{d['pattern'][1:]}", ""]
+
+
+def _power_lines(r: dict) -> list[str]:
+    power = r.get("power")
+    if not power:
+        return []
+    bar = r["power_bar_se"]
+    lines = ["## What this scenario can see (before any fit)", "",
+             f"Each candidate's largest effect on the cells over its searched values, in "
+             f"standard errors of a measured cell mean; a run cause's own packing scatter is "
+             f"taken off in quadrature. Below {bar:g} SE the scenario cannot see the cause: "
+             "nothing selected then says nothing about it.", "",
+             "| cause | largest effect (SE) | at | packing noise (SE) | above noise (SE) | "
+             "cells > 2 SE | visible |", "|---|---|---|---|---|---|---|"]
+    for c, p in power.items():
+        lines.append(f"| {c} | {p['effect_se']:.2f} | {_fmt(p['at'])} | "
+                     f"{p['noise_floor_se']:.2f} | {p['effect_above_noise_se']:.2f} | "
+                     f"{p['cells_above_2se']} | {'yes' if p['visible'] else '**no**'} |")
+    if r.get("cannot_see"):
+        lines += ["", f"This scenario cannot see: {', '.join(r['cannot_see'])}."]
+    return lines + [""]
+
+
 def markdown(r: dict) -> str:
     lines = [f"# Model criticism, round 2 ({r['n_cells']} measured cells)", "",
              f"Measured: {r['measured']}. Baseline: {r['baseline']['model']}; "
              f"chi² {r['baseline']['chi2']:.1f}, log-RMSE {r['baseline']['log_rmse']:.3f}. "
              f"Held out: {r['held_out']}. Noise: single test SD {r['noise_model']['s_lab_log']:.3f}, "
              f"single run SD {r['noise_model']['s_seed_log']:.3f} (log force). "
-             f"{r['n_runs']} runs; force floor {r['force_floor_N']} N.", "",
-             "## Each cause alone", "",
+             f"{r['n_runs']} runs; force floor {r['force_floor_N']} N.", ""]
+    lines += _discrepancy_lines(r) + _power_lines(r)
+    lines += ["## Each cause alone", "",
              "| cause | stones | estimate | 95 % interval | search | chi² | held-out log-RMSE |",
              "|---|---|---|---|---|---|---|"]
     for s in sorted((s for s in r["single"] if "error" not in s),
