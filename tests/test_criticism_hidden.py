@@ -38,7 +38,7 @@ from liggghts_flume.diagnosis.causes import get_cause
 from liggghts_flume.diagnosis.round2 import criticize
 from liggghts_flume.diagnosis.scenarios import get_scenario
 from liggghts_flume.diagnosis.synthesize import measured_log_sd, synthesize
-from liggghts_flume.diagnosis.variants import ensure_runs
+from liggghts_flume.diagnosis.diagnose import run_features
 from postproc.pad_response import BASE_CAPACITY_PA, WALL_CAPACITY_PA, PadModel, PadSignal
 from postproc.run import FlumeRunResult
 
@@ -62,18 +62,12 @@ def store(tmp_path_factory):
     return root or str(tmp_path_factory.mktemp("criticism-store"))
 
 
-def _features(store, sc, variants=None):
-    """Features of the baseline runs (3 seeds) and a run cause's variants (the scenario's
-    variant_seeds)."""
-    scen = [sc.scenario(*cfg, s) for cfg in sc.configurations for s in sc.seeds]
-    for name, values in (variants or {}).items():
-        cause = get_cause(name)
-        scen += [cause.apply_run(sc.scenario(*cfg, s), v) for v in values
-                 for cfg in sc.configurations for s in sc.variant_seeds]
-    done = ensure_runs(scen, store_root=store)
-    bad = [r for _, r in done if isinstance(r, Exception)]
-    assert not bad, bad[:2]
-    return F.collect_features([r for _, r in done], cache_dir=f"{store}/.features")
+def _features(store, sc, causes=()):
+    """Features of the runs the pipeline plans (``diagnose.run_features``): the baseline's
+    seeds and each run cause's other grid values at the scenario's variant seeds."""
+    feats, _, failed = run_features(sc, sc.configurations, list(causes), store_root=store)
+    assert not failed, failed[:2]
+    return feats
 
 
 def _synthesized(store, sc, planted, seed, path):
@@ -216,8 +210,7 @@ def test_a_planted_landing_pad_restitution_is_found(store, tmp_path):
     sc = get_scenario("landing")
     cause = get_cause(LANDING_CAUSE)
     base_value = cause.baseline(sc.base, sc.sensors)
-    feats = _features(store, sc, {LANDING_CAUSE: [v for v in sc.grid(cause)
-                                                  if v != base_value]})
+    feats = _features(store, sc, [LANDING_CAUSE])
     rng = PLAUSIBLE[LANDING_CAUSE]
     value = float(f"{random.Random(seed).uniform(rng.lo, rng.hi):.4g}")
     measured, runs = _synthesized(store, sc, {LANDING_CAUSE: value}, seed, tmp_path / "m.csv")

@@ -91,20 +91,14 @@ def planned_runs(sc: DiagnosisScenario, configs, causes) -> list[tuple[str, obje
     return out
 
 
-def diagnose(measured_path, scenario: str | DiagnosisScenario = "small", *,
-             out_dir: Path | str | None = None, causes: list[str] | None = None,
-             store_root: str = "runs", workers: int | None = None, n_boot: int = 2000,
-             figures: bool = True) -> dict:
-    """Run the whole criticism on ``measured_path``; write ``out_dir/report.json``,
-    ``report.md`` and the figures; return the report."""
-    from .round2 import criticize
+def run_features(sc: DiagnosisScenario, configs, causes, *, store_root: str = "runs",
+                 workers: int | None = None) -> tuple[pd.DataFrame, int, list[dict]]:
+    """The features of the runs ``planned_runs`` lists (run where the store lacks them), the
+    number of runs, and the variant runs that failed (left out, reported); a failed baseline
+    run raises."""
     from .variants import ensure_runs
 
-    t0 = time.monotonic()
-    sc = get_scenario(scenario) if isinstance(scenario, str) else scenario
-    names = check_causes(DEFAULT_CAUSES if causes is None else causes)
-    measured = read_measured(measured_path, sc)
-    plan = planned_runs(sc, configurations(measured), names)
+    plan = planned_runs(sc, configs, causes)
     done = ensure_runs([s for _, _, s in plan], store_root=store_root, workers=workers)
     failed, dirs = [], []
     for (kind, value, _), (scen, res) in zip(plan, done):
@@ -117,11 +111,28 @@ def diagnose(measured_path, scenario: str | DiagnosisScenario = "small", *,
                        "error": str(getattr(res, "error_line", None) or res)[:300],
                        "run_dir": str(getattr(res, "run_dir", "") or "")})
         print(f"flume: variant run failed, left out: {scen.label}: {res}", file=sys.stderr)
-    t_runs = time.monotonic() - t0
     feats = F.collect_features(dirs, workers=workers, cache_dir=Path(store_root) / ".features")
+    return feats, len(plan), failed
+
+
+def diagnose(measured_path, scenario: str | DiagnosisScenario = "small", *,
+             out_dir: Path | str | None = None, causes: list[str] | None = None,
+             store_root: str = "runs", workers: int | None = None, n_boot: int = 2000,
+             figures: bool = True) -> dict:
+    """Run the whole criticism on ``measured_path``; write ``out_dir/report.json``,
+    ``report.md`` and the figures; return the report."""
+    from .round2 import criticize
+
+    t0 = time.monotonic()
+    sc = get_scenario(scenario) if isinstance(scenario, str) else scenario
+    names = check_causes(DEFAULT_CAUSES if causes is None else causes)
+    measured = read_measured(measured_path, sc)
+    feats, n_runs, failed = run_features(sc, configurations(measured), names,
+                                         store_root=store_root, workers=workers)
+    t_runs = time.monotonic() - t0
     rep = criticize(feats, out_dir, measured_path=measured_path, n_boot=n_boot,
                     figures=figures, fold_by=sc.fold_by, candidates=names,
-                    scenario=sc.name, extra={"runs": len(plan), "failed_runs": failed,
+                    scenario=sc.name, extra={"runs": n_runs, "failed_runs": failed,
                                              "runs_wallclock_s": round(t_runs, 1)})
     rep["wallclock_s"] = round(time.monotonic() - t0, 1)
     return rep

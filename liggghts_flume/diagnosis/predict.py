@@ -26,7 +26,7 @@ from ..runstore import RunStore
 from ..scenario import Scenario
 from .causes import SensorSettings
 
-LOCATION_PAD = {"wall": "wall_pad", "base": "base_pad_wall"}
+from .features import LOCATION_PAD  # the pads of a measured location: one table
 
 
 def observe(run_dir: Path | str, sensors: Sequence[SensorSettings]) -> list[dict]:
