@@ -35,21 +35,19 @@ CANDIDATES = [CAUSE, "sensor_window", "sensor_scan_rate", "sensor_capacity"]
 
 def one_draw(seed: int, store: str) -> dict:
     from liggghts_flume.diagnosis.causes import get_cause
-    from liggghts_flume.diagnosis.plausible import PLAUSIBLE
     from liggghts_flume.diagnosis.round2 import criticize
     from liggghts_flume.diagnosis.scenarios import get_scenario
     from tests import test_criticism_hidden as H
 
     sc = get_scenario("landing")
     cause = get_cause(CAUSE)
-    grid = sc.grid(cause)
     base_value = cause.baseline(sc.base, sc.sensors)
-    feats = H._features(store, sc, {CAUSE: [v for v in grid if v != base_value]})
-    value = random.Random(seed).uniform(PLAUSIBLE[CAUSE].lo, PLAUSIBLE[CAUSE].hi)
-    runs = H._synthetic_runs(store, sc, {CAUSE: value}, seed)
-    effect = H._run_effect_in_se(runs, H._synthetic_runs(store, sc, {}, seed))
+    feats = H._features(store, sc, [CAUSE])
+    value = random.Random(seed).uniform(cause.plausible.lo, cause.plausible.hi)
     with tempfile.TemporaryDirectory() as tmp:
-        measured = H._measured(runs, {}, seed, Path(tmp) / "m.csv")
+        measured, runs = H._synthesized(store, sc, {CAUSE: value}, seed, Path(tmp) / "m.csv")
+        _, unplanted = H._synthesized(store, sc, {}, seed, Path(tmp) / "none.csv")
+        effect = H._run_effect_in_se(runs, unplanted)
         rep = criticize(feats, Path(tmp) / "report", measured_path=measured,
                         fold_by="angle_deg", candidates=CANDIDATES, figures=False)
     kept = [c for st in rep["steps"] if st["kept"] for c in st["added_causes"]]

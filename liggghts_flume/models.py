@@ -31,9 +31,10 @@ from .recalibration_files import RECALIBRATED_CAUSES, Recalibration, recalibrati
 MODEL_DIR = data_path("models")
 MIN_RATE_HZ = 1.0 / MAX_RUN_S     # at least one frame in the longest run allowed
 # the contact fields a model file may set: the flume surface's and each surface's own
-CONTACT_KEYS = ("wall_friction", "wall_restitution", "rolling_friction",
+CONTACT_KEYS = ("wall_friction", "wall_restitution", "rolling_friction", "stiffness_mapping",
                 *(f"{srf}_{p}" for srf in SURFACES
                   for p in ("friction", "restitution", "modulus_ratio")))
+STRING_CONTACT_KEYS = ("stiffness_mapping",)      # a choice, not a number
 
 
 @dataclass(frozen=True)
@@ -186,7 +187,10 @@ def load_model(name_or_path: str | Path | None = "baseline") -> FlumeModel:
     for key, v in contact.items():
         if key not in CONTACT_KEYS:
             raise FlumeInputError(f"{path}: [contact] key", key, ", ".join(CONTACT_KEYS))
-        if isinstance(v, bool) or not isinstance(v, (int, float)):
+        if key in STRING_CONTACT_KEYS:
+            if not isinstance(v, str):
+                raise FlumeInputError(f"{path}: [contact] {key}", v, "a name")
+        elif isinstance(v, bool) or not isinstance(v, (int, float)):
             raise FlumeInputError(f"{path}: [contact] {key}", v, "a number")
     pad_doc = dict(doc.get("pad", {}))
     pad_keys = [f.name for f in dataclasses.fields(PadSettings)]
@@ -228,48 +232,24 @@ def load_model(name_or_path: str | Path | None = "baseline") -> FlumeModel:
 
 # --- adopting a criticism's selection -------------------------------------------------
 
-def model_from_selection(selected: list[dict], contact_of=None
-                         ) -> tuple[dict, dict, str | None, dict]:
+def model_from_selection(selected: list[dict], entry_of) -> tuple[dict, dict, str | None, dict]:
     """(contact changes, pad fields, shape, re-calibrated choices) of a report's ``selected``
-    causes.  A re-calibrated choice is held by its name and value (the model runs at the
-    calibration file made for it, ``recalibration_files``).  ``contact_of``
-    (cause, value) -> {ContactModel field: value} maps a run cause onto the fields it sets
-    (diagnosis.causes.contact_changes: the run-out friction sets the floor's and the landing
-    pads'); without it a cause must be a field's own name."""
-    contact, pad, shape, recalibrated = {}, {}, None, {}
+    causes.  ``entry_of(cause, value)`` -> (section, {key: value}) says how a model file
+    holds a cause (``diagnosis.causes.model_entry``, the cause catalogue: the run-out friction
+    sets the floor's and the landing pads', a re-calibrated choice is held by its name and
+    runs at the calibration file made for it, ``recalibration_files``); it raises
+    FlumeInputError for a cause a model cannot hold."""
+    parts = {"contact": {}, "pad": {}, "model": {}, "recalibrated": {}}
     for s in selected:
-        c, v = s["cause"], s["estimate"]
-        if c in RECALIBRATED_CAUSES:
-            recalibrated[c] = recalibration(c, v).value     # the table's value and type
-        elif c == "sensor_window":
-            pad.update(frame="integrate", window_s=float(v))
-        elif c == "sensor_scan_rate":
-            pad.update(frame="scan", rate_hz=float(v))
-        elif c == "sensor_response_time":
-            pad["response_time_s"] = float(v)
-        elif c == "sensor_capacity":
-            pad.update(wall_capacity_pa=float(v) * 1e3,
-                       base_capacity_pa=float(v) * 1e3 * BASE_CAPACITY_PA / WALL_CAPACITY_PA)
-        elif c == "shape":
-            shape = str(v)
-        elif isinstance(v, (int, float)) and not isinstance(v, bool) and contact_of is not None:
-            changes = contact_of(c, float(v))
-            if not changes:
-                _refuse(c)
-            contact.update(changes)
-        elif c in CONTACT_KEYS:
-            contact[c] = float(v)
-        else:
-            _refuse(c)
+        section, entry = entry_of(s["cause"], s["estimate"])
+        parts[section].update(entry)
+    contact, pad, recalibrated = parts["contact"], parts["pad"], parts["recalibrated"]
+    for key in contact:
+        if key not in CONTACT_KEYS:
+            raise FlumeInputError("selected causes: [contact] key", key, ", ".join(CONTACT_KEYS))
+    PadSettings(**pad)                        # the fields and their ranges a pad allows
     check_recalibrated("selected causes", recalibrated)
-    return contact, pad, shape, recalibrated
-
-
-def _refuse(cause: str):
-    raise FlumeInputError("selected cause", cause,
-                          "a cause the model file can hold (a pad cause, the shape, a "
-                          "contact value or a re-calibrated choice: "
-                          + ", ".join(RECALIBRATED_CAUSES) + ")")
+    return contact, pad, parts["model"].get("shape"), recalibrated
 
 
 def next_model_name(prefix: str = "extended-v", directory: Path | None = None) -> str:
@@ -281,10 +261,11 @@ def next_model_name(prefix: str = "extended-v", directory: Path | None = None) -
     return f"{prefix}{n}"
 
 
-def model_toml(name: str, version: int, report: dict, report_path: str, contact_of=None) -> str:
-    """The model file's text: every value from the report's selection, with its provenance
-    (each estimate's plausibility as the report judged it)."""
-    contact, pad, shape, recalibrated = model_from_selection(report["selected"], contact_of)
+def model_toml(name: str, version: int, report: dict, report_path: str, entry_of) -> str:
+    """The model file's text: every value from the report's selection (held as
+    ``entry_of``, ``model_from_selection``, says), with its provenance (each estimate's
+    plausibility as the report judged it)."""
+    contact, pad, shape, recalibrated = model_from_selection(report["selected"], entry_of)
     lines = [f"# {name}: written by `flume adopt` from {report_path}; do not edit by hand.",
              "[model]", f'name = "{name}"', f"version = {version}"]
     if shape:
@@ -297,7 +278,7 @@ def model_toml(name: str, version: int, report: dict, report_path: str, contact_
                  "selection" if own else "") + ')"')
     if recalibrated:
         lines += ["", "[recalibrated]"] + [f"{k} = {_val(v)}" for k, v in recalibrated.items()]
-    lines += ["", "[contact]"] + [f"{k} = {_num(v)}" for k, v in contact.items()]
+    lines += ["", "[contact]"] + [f"{k} = {_val(v)}" for k, v in contact.items()]
     lines += ["", "[pad]"] + [f'{k} = "{v}"' if isinstance(v, str) else f"{k} = {_num(v)}"
                               for k, v in pad.items()]
     lines += ["", "[provenance]", f'report = "{report_path}"',

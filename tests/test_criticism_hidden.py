@@ -204,14 +204,12 @@ def test_a_planted_landing_pad_restitution_is_found(store, tmp_path):
     restitution kept first, near its planted value, when its effect is at least
     ``MIN_LANDING_EFFECT_SE``; below that, the restitution or nothing; never another cause,
     unless the report says the data do not tell it from the restitution."""
-    from liggghts_flume.diagnosis.plausible import PLAUSIBLE
-
     seed = _seed()
     sc = get_scenario("landing")
     cause = get_cause(LANDING_CAUSE)
     base_value = cause.baseline(sc.base, sc.sensors)
     feats = _features(store, sc, [LANDING_CAUSE])
-    rng = PLAUSIBLE[LANDING_CAUSE]
+    rng = cause.plausible
     value = float(f"{random.Random(seed).uniform(rng.lo, rng.hi):.4g}")
     measured, runs = _synthesized(store, sc, {LANDING_CAUSE: value}, seed, tmp_path / "m.csv")
     _, unplanted = _synthesized(store, sc, {}, seed, tmp_path / "none.csv")

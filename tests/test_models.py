@@ -25,10 +25,10 @@ def test_baseline_changes_nothing():
 
 def test_an_adopted_model_reads_back_with_its_values_and_provenance(tmp_path):
     path = tmp_path / "ext.toml"
-    from liggghts_flume.diagnosis.causes import contact_changes
+    from liggghts_flume.diagnosis.causes import model_entry
 
     path.write_text(model_toml("ext", 2, REPORT, "results/diagnosis/report.json",
-                               contact_of=contact_changes))
+                               entry_of=model_entry))
     m = load_model(path)
     assert m.name == "ext" and m.version == 2
     # the run-out friction cause is the floor and its landing pads together
@@ -131,11 +131,11 @@ def test_a_recalibrated_choice_is_adopted_and_runs_at_its_own_calibration(tmp_pa
     """The clumps' selection kept the Hertz law (issue 27): adopted, the model names the choice
     and each shape runs at the calibration made for it, the contact changes on top."""
     from liggghts_flume.calibrated import calibrated_contact
-    from liggghts_flume.diagnosis.causes import contact_changes
+    from liggghts_flume.diagnosis.causes import model_entry
     from liggghts_flume.recalibration_files import recalibration
 
     path = tmp_path / "hertz.toml"
-    path.write_text(model_toml("hertz", 3, HERTZ_REPORT, "report.json", contact_of=contact_changes))
+    path.write_text(model_toml("hertz", 3, HERTZ_REPORT, "report.json", entry_of=model_entry))
     m = load_model(path)
     assert m.recalibrated == {"contact_law": "hertz"}
     assert m.provenance["contact_law"]["estimate"] == "hertz"

@@ -4,14 +4,14 @@ import pytest
 
 from liggghts_flume.diagnosis import joint
 from liggghts_flume.diagnosis.causes import REGISTRY
-from liggghts_flume.diagnosis.plausible import (PLAUSIBLE, REFERENCES, is_physical, judge,
-                                                plausible)
+from liggghts_flume.diagnosis.plausible import (REFERENCES, is_physical, judge, plausible,
+                                                plausible_table)
 from liggghts_flume.errors import FlumeInputError
 
 
 def test_every_cause_has_a_plausible_range_with_a_source():
-    names = set(REGISTRY) | set(joint.JOINT_CAUSES)
-    missing = sorted(names - set(PLAUSIBLE))
+    names = set(REGISTRY) | set(joint.JOINT_CAUSES) | set(joint.RUN_AXIS_CAUSE.values())
+    missing = sorted(names - set(plausible_table()))
     assert not missing, missing
     for name in names:
         p = plausible(name)

@@ -24,7 +24,7 @@ def add_parser(sub) -> None:
                         "for every shape)")
     p.add_argument("--allow-implausible", action="store_true",
                    help="adopt even where an estimate lies outside its cause's plausible range "
-                        "(diagnosis/plausible.py): the fit absorbing another error")
+                        "(declared with the cause, diagnosis/causes/): the fit absorbing another error")
     p.set_defaults(func=cmd_adopt, outputs={"out": "file"})
 
 
@@ -42,7 +42,7 @@ def cmd_adopt(a) -> int:
         report = _shape_selection(report, a.shape, path)
     if not report.get("selected"):
         raise FlumeInputError("report", str(path), "a report that selected at least one cause")
-    from ..diagnosis.causes import contact_changes
+    from ..diagnosis.causes import model_entry
     from ..diagnosis.plausible import judge, plausible
 
     for sel in report["selected"]:                 # judged now, whatever the report says
@@ -61,7 +61,7 @@ def cmd_adopt(a) -> int:
     name = a.name or next_model_name()
     version = a.version if a.version is not None else _version_of(name)
     out = Path(a.out) if a.out else MODEL_DIR / f"{name}.toml"
-    text = model_toml(name, version, report, str(path), contact_of=contact_changes)
+    text = model_toml(name, version, report, str(path), entry_of=model_entry)
     if out.exists() and out.read_text() != text:
         # an adopted model is a record other runs, charts and scenario files refer to
         raise FlumeInputError("name", name, f"a name no adopted model has: {out} exists and "

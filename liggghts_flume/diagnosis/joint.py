@@ -42,7 +42,7 @@ from scipy.interpolate import RegularGridInterpolator
 from ..errors import FlumeInputError
 from ..scoring import log_force, rms  # one RMS of log residuals for both rounds
 from . import features as F
-from .causes import features_columns
+from .causes import REGISTRY, features_columns
 
 CHI2_95 = 3.841          # chi^2(1) 95 % quantile: where a profile likelihood "closes"
 GRID_POINTS = 60000      # a joint scan's size: each axis refined between its nodes to fit it
@@ -68,25 +68,17 @@ class JointCause:
 # Frame formation is one choice: a window-integrating frame or an instantaneous scan, never both.
 EXCLUSIVE = {"frame_window": "frame", "frame_scan": "frame"}
 
-JOINT_CAUSES: dict[str, JointCause] = {c.name: c for c in (
-    JointCause("sensor_window", "frame_window", "integration window of a pad frame (100 frames/s)",
-               "s", F.SENSOR_WINDOWS_S, F.BASE_WINDOW_S,
-               "2 s is longer than a test's whole flow; past it every reading is impulse/window"),
-    JointCause("sensor_scan_rate", "frame_scan",
-               "frame rate of a pad that scans its cells instantaneously", "Hz",
-               F.SCAN_RATES_HZ, None,
-               "1-2000 frames/s spans tactile arrays from video-rate scanners to fast DAQs"),
-    JointCause("sensor_response_time", "response",
-               "response time of the pads' compliant dielectric (first-order lag)", "s",
-               F.RESPONSE_TIMES_S, F.BASE_RESPONSE_S,
-               "0 (an ideal dielectric) to 1 s (a foam that creeps over a whole test)"),
-    JointCause("sensor_capacity", "capacity",
-               "cell saturation pressure of the wall pads (landing pads in proportion)", "kPa",
-               F.CAPACITIES_KPA, F.BASE_CAPACITY_KPA,
-               "3 kPa is the weight of a 5 cm stone on one 37.5 x 18.75 mm cell"),
-    JointCause("shape", "shape", "stones as multisphere clumps instead of spheres", "",
-               ("spheres", "clumps"), "spheres"),
-)}
+
+def _joint_causes() -> dict[str, JointCause]:
+    """The catalogue's causes with an axis on the features grid: the pad causes, in the
+    registry's order, then the shape."""
+    withaxis = [c for c in REGISTRY.values() if c.joint_axis]
+    withaxis.sort(key=lambda c: c.role != "pad")
+    return {c.name: JointCause(c.name, c.joint_axis, c.meaning, c.unit, tuple(c.joint_nodes),
+                               c.joint_baseline, c.bound) for c in withaxis}
+
+
+JOINT_CAUSES: dict[str, JointCause] = _joint_causes()
 
 
 def _x(v) -> float:
@@ -231,17 +223,14 @@ def build(measured_cells: pd.DataFrame, features: pd.DataFrame, *, s2_lab: float
     return data
 
 
-# run-cause inputs (features columns) and the causes that vary them: each registered cause
-# declares its column (causes.Cause.features_column); the two model choices below are joint
-# fits' axes with no registered cause (no synthesize plants them: a stiffness mapping or a
-# stone shape is a whole calibrated model, features.MODEL_COLUMNS)
-RUN_AXIS_CAUSE = {**features_columns(),
-                  "stiffness_mapping": "stiffness_mapping", "stone_shape": "stone_shape"}
+# run-cause inputs (features columns) and the causes that vary them, as each cause of the
+# catalogue declares (causes.Cause.features_column)
+RUN_AXIS_CAUSE = features_columns()
 CAUSE_COLUMN = {v: k for k, v in RUN_AXIS_CAUSE.items()}
-# run causes whose values are choices (each with its own calibration): the fits try their
-# values with runs, never a value between two
-DISCRETE_RUN_CAUSES = ("contact_law", "rolling_model", "clump_resolution", "stiffness_mapping",
-                       "stone_shape")
+# run causes whose values are choices (a re-calibrated variant, the stiffness mapping): the
+# fits try their values with runs, never a value between two
+DISCRETE_RUN_CAUSES = tuple(n for n, c in REGISTRY.items()
+                            if c.features_column and c.kind == "categorical")
 
 
 # --- models --------------------------------------------------------------------------

@@ -6,9 +6,12 @@ is what the instrument or the material can be, from a cited source.  An estimate
 is flagged ``implausible``: the fit is absorbing another error, not measuring the property
 (``flume adopt`` refuses such a model unless told ``--allow-implausible``).
 
-A cause is *physical* (contact law, a surface's friction, restitution or stiffness, the
-stones' shape, the rolling model) or an *instrument* assumption (the pads' frame, lag and
-capacity); the criticism's second selection path uses the physical ones only.
+This module holds the ranges' sources (``REFERENCES``) and the ranges several causes share;
+each cause declares its own range where it is defined (``causes/<cause>.py``, the one
+catalogue).  A cause is *physical* (contact law, a surface's friction, restitution or
+stiffness, the stones' shape, the rolling model) or an *instrument* assumption (a ``pad``
+cause: the pads' frame, lag and capacity); the criticism's second selection path uses the
+physical ones only.
 
 Restitution causes are LIGGGHTS *inputs* under ``limitForce on``, which rebound higher than
 the input (input 0.165 -> 0.30 measured, LIGGGHTS-NOTES); the plausible ranges below are of
@@ -97,107 +100,53 @@ REFERENCES = {
                     "modelling particle shape in DEM. Powder Technol. 217:409-417",
 }
 
+# Ranges several surfaces share (each cause module says which is its own).
 # The stone-surface effective modulus over the stone-stone one, for a thin layer on its
 # backing: the Hertz effective modulus (Johnson 1985) of stone (E ~ 50 GPa) on ebonite or
 # PMMA (2-3 GPa) is 0.11-0.12 of stone on stone, on plywood across the plies 0.03; a layer
 # thinner than the contact radius behaves partly like its backing, so the range runs to 1.
-_LAYER_STIFFNESS = Plausible(0.03, 1.0, "a 1.5 mm ebonite or PMMA layer (E 2-3 GPa) or plywood "
-                             "across the plies (0.3-1 GPa) on a stiffer backing: Hertz ratio "
-                             "0.03-0.12 of stone on stone, up to 1 where the backing carries",
-                             ("ebonite", "pmma", "wood_handbook", "johnson1985"))
-_PAD_STIFFNESS = Plausible(0.001, 1.0, "a pad's polymer cover and dielectric (E 3-50 MPa as a "
-                           "half-space: 1e-3 of stone on stone) over a rigid wall, up to the "
-                           "backing's stiffness for a cover thinner than the contact",
-                           ("dahiya2010", "johnson1985"))
-_PAD_FRICTION = Plausible(0.2, 1.2, "the pad's cover is not named by the paper: a smooth polymer "
-                          "film (0.2-0.3), a fabric (0.4-0.6) or an elastomer (0.6-1.2) on stone",
-                          ("handbook_friction", "grima2011"))
-_PAD_RESTITUTION = Plausible(0.1, 0.6, "a compliant cover over a rigid backing (elastomer "
-                             "resilience) to a hard polymer", ("asteriou2018", "chau2002"))
+LAYER_STIFFNESS = Plausible(0.03, 1.0, "a 1.5 mm ebonite or PMMA layer (E 2-3 GPa) or plywood "
+                            "across the plies (0.3-1 GPa) on a stiffer backing: Hertz ratio "
+                            "0.03-0.12 of stone on stone, up to 1 where the backing carries",
+                            ("ebonite", "pmma", "wood_handbook", "johnson1985"))
+PAD_STIFFNESS = Plausible(0.001, 1.0, "a pad's polymer cover and dielectric (E 3-50 MPa as a "
+                          "half-space: 1e-3 of stone on stone) over a rigid wall, up to the "
+                          "backing's stiffness for a cover thinner than the contact",
+                          ("dahiya2010", "johnson1985"))
+PAD_FRICTION = Plausible(0.2, 1.2, "the pad's cover is not named by the paper: a smooth polymer "
+                         "film (0.2-0.3), a fabric (0.4-0.6) or an elastomer (0.6-1.2) on stone",
+                         ("handbook_friction", "grima2011"))
+PAD_RESTITUTION = Plausible(0.1, 0.6, "a compliant cover over a rigid backing (elastomer "
+                            "resilience) to a hard polymer", ("asteriou2018", "chau2002"))
 
-PLAUSIBLE: dict[str, Plausible] = {
-    # --- the instrument ----------------------------------------------------------------
-    "sensor_scan_rate": Plausible(10.0, 1000.0, "capacitive and resistive tactile arrays of the "
-                                  "2010s scan 256-element pads at tens to hundreds of frames/s; "
-                                  "Tekscan I-Scan to 1000 Hz, high-speed systems to 20 kHz; the "
-                                  "paper gives no rate", ("pps", "zvyagin2022", "gillis2013")),
-    "sensor_window": Plausible(0.001, 0.1, "a frame integrates at most its own period: 10-1000 "
-                               "frames/s is 1-100 ms", ("pps", "zvyagin2022")),
-    "sensor_response_time": Plausible(0.0, 0.05, "the compliant dielectric of a capacitive "
-                                      "tactile cell responds in ms to tens of ms",
-                                      ("dahiya2010", "gao2013")),
-    "sensor_capacity": Plausible(345.0, 700.0, "a cell reads linearly to its rated full scale "
-                                 "(345 kPa on the wall, 138 kPa on the landing pads) and clips "
-                                 "near 1-2 times it", ("meguid2017", "zvyagin2022")),
-    # --- the stones and every surface -----------------------------------------------------
-    "friction": Plausible(0.3, 0.9, "stone on the flume's materials (ebonite, PMMA, plywood, "
-                          "steel): 0.3-0.9", ("handbook_friction", "grima2011", "barton1977")),
-    "restitution": Plausible(0.1, 0.85, "rock impacts: apparent 0.3-0.6 in rockfall tests, the "
-                             "material's 0.6-0.85", ("chau2002", "asteriou2018", "imre2008",
-                                                     "durda2011")),
-    "rolling_friction": Plausible(0.0, 0.3, "0.05-0.3 for spheres that stand in for shape; 0-0.1 "
-                                  "for shaped particles", ("ai2011", "wensrich2012")),
-    "sheet_friction": Plausible(0.45, 0.9, "stone on hard rubber (ebonite), with the perforations' "
-                                "edges", ("handbook_friction",)),
-    "sheet_restitution": Plausible(0.3, 0.65, "stone on a thin ebonite layer over its backing",
-                                   ("asteriou2018", "imre2008")),
-    "sheet_stiffness": _LAYER_STIFFNESS,
-    "bed_friction": Plausible(0.35, 0.7, "stone on plywood (the chute's floor, assumed: the paper "
-                              "does not name it)", ("handbook_friction",)),
-    "bed_restitution": Plausible(0.3, 0.6, "stone on plywood", ("asteriou2018",)),
-    "bed_stiffness": _LAYER_STIFFNESS,
-    "sidewalls_friction": Plausible(0.3, 0.6, "stone on PMMA", ("handbook_friction", "grima2011")),
-    "sidewalls_restitution": Plausible(0.45, 0.8, "stone on a PMMA sheet", ("asteriou2018",)),
-    "sidewalls_stiffness": Plausible(0.1, 1.0, "PMMA (2.4-3.3 GPa): Hertz ratio 0.12, to 1 on its "
-                                     "frame", ("pmma", "johnson1985")),
-    "box_friction": Plausible(0.3, 0.6, "stone on PMMA", ("handbook_friction", "grima2011")),
-    "box_restitution": Plausible(0.45, 0.8, "stone on a PMMA sheet", ("asteriou2018",)),
-    "box_stiffness": Plausible(0.1, 1.0, "PMMA", ("pmma", "johnson1985")),
-    "runout_friction": Plausible(0.35, 1.2, "the run-out floor (plywood, 0.35-0.7) with its "
-                                 "landing pads' covers (to 1.2)", ("handbook_friction",)),
-    "runout_restitution": Plausible(0.1, 0.6, "plywood and the pads' covers",
-                                    ("asteriou2018", "chau2002")),
-    "runout_stiffness": _LAYER_STIFFNESS,
-    "landing_pads_friction": _PAD_FRICTION,
-    "landing_pads_restitution": _PAD_RESTITUTION,
-    "landing_pads_stiffness": _PAD_STIFFNESS,
-    "wall_pad_friction": _PAD_FRICTION,
-    "wall_pad_restitution": _PAD_RESTITUTION,
-    "wall_pad_stiffness": _PAD_STIFFNESS,
-    "frame_friction": Plausible(0.3, 0.6, "stone on steel", ("grima2011", "handbook_friction")),
-    "frame_restitution": Plausible(0.5, 0.85, "stone on steel", ("asteriou2018", "imre2008")),
-    "frame_stiffness": Plausible(0.5, 1.0, "steel is stiffer than rock (Hertz ratio 1.6); the "
-                                 "ratio is capped at the stones' own 1", ("johnson1985",)),
-    # --- model choices ------------------------------------------------------------------
-    "shape": Plausible(None, None, "a modelling choice: spheres or clumps", ()),
-    "bed": Plausible(None, None, "a modelling choice: the perforated sheet or a smooth bed", ()),
-    "contact_law": Plausible(None, None, "a modelling choice: linear (the paper's) or Hertz, "
-                             "each at its own calibration", ()),
-    "rolling_model": Plausible(None, None, "a modelling choice, each at its own calibration",
-                               ("ai2011",)),
-    "clump_resolution": Plausible(None, None, "a modelling choice: spheres per clump", ()),
-    "stiffness_mapping": Plausible(None, None, "a modelling choice", ()),
-    "stone_shape": Plausible(None, None, "a modelling choice: the clumps' generated stones "
-                             "(rounded-v1, or the heap-calibrated faceted-v1), each at its own "
-                             "calibration", ()),
-}
 
-INSTRUMENT_CAUSES = frozenset({"sensor_scan_rate", "sensor_window", "sensor_response_time",
-                               "sensor_capacity"})
+def choice(basis: str, refs: tuple[str, ...] = ()) -> Plausible:
+    """The plausible "range" of a model choice: every category is a choice, none a value."""
+    return Plausible(None, None, basis, refs)
 
 
 def plausible(cause: str) -> Plausible:
-    """The plausible range of ``cause`` (every registered cause has one: a test checks)."""
-    if cause not in PLAUSIBLE:
-        from ..errors import FlumeInputError
+    """The plausible range of ``cause``, as the cause declares it (``causes.Cause.plausible``:
+    every registered cause has one, checked when it registers)."""
+    from .causes import get_cause         # the catalogue imports this module's ranges
 
-        raise FlumeInputError("cause", cause, f"one of {', '.join(PLAUSIBLE)}")
-    return PLAUSIBLE[cause]
+    return get_cause(cause).plausible
+
+
+def plausible_table() -> dict[str, Plausible]:
+    """{cause: its plausible range} for every registered cause."""
+    from .causes import REGISTRY
+
+    return {n: c.plausible for n, c in REGISTRY.items()}
 
 
 def is_physical(cause: str) -> bool:
-    """A property of the stones, the surfaces or the contact model, not of the pads."""
-    return cause not in INSTRUMENT_CAUSES
+    """A property of the stones, the surfaces or the contact model, not of the pads (a cause
+    whose role is not ``pad``)."""
+    from .causes import REGISTRY
+
+    c = REGISTRY.get(cause)
+    return c is None or c.role != "pad"
 
 
 def judge(cause: str, value) -> str:

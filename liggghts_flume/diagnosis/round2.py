@@ -24,7 +24,7 @@ from ..errors import FlumeInputError
 from ..scoring import FORCE_FLOOR_N, log_force
 from . import features as F
 from . import joint
-from .plausible import PLAUSIBLE, is_physical, judge, plausible
+from .plausible import is_physical, judge
 from .power import MIN_VISIBLE_SE, cause_power, unseen
 from .stats import pooled_variance
 
@@ -234,21 +234,14 @@ def cause_table(available: list[str]) -> list[dict]:
     from .causes import REGISTRY
 
     rows = []
-    names = list(dict.fromkeys([*joint.JOINT_CAUSES, *REGISTRY]))
-    for n in names:
-        if n in joint.JOINT_CAUSES:
-            jc = joint.JOINT_CAUSES[n]
-            searched = (list(jc.nodes) if jc.categorical else [min(jc.nodes), max(jc.nodes)])
-            meaning, unit = jc.meaning, jc.unit
-        else:
-            c = REGISTRY[n]
-            searched = list(c.categories) if c.kind == "categorical" else [c.lo, c.hi]
-            meaning, unit = c.meaning, c.parameter
-        if n not in PLAUSIBLE:
-            continue
-        rows.append({"cause": n, "meaning": meaning, "unit": unit, "searched": searched,
-                     "plausible": plausible(n).describe(), "physical": is_physical(n),
-                     "fitted_here": n in available})
+    for n in [*joint.JOINT_CAUSES, *(n for n in REGISTRY if n not in joint.JOINT_CAUSES)]:
+        c = REGISTRY[n]
+        jc = joint.JOINT_CAUSES.get(n)
+        searched = (list(jc.nodes) if jc.categorical else [min(jc.nodes), max(jc.nodes)]
+                    ) if jc else c.searched()
+        rows.append({"cause": n, "meaning": c.meaning, "unit": c.unit, "role": c.role,
+                     "searched": searched, "plausible": c.plausible.describe(),
+                     "physical": is_physical(n), "fitted_here": n in available})
     return rows
 
 

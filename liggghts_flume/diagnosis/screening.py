@@ -1,7 +1,7 @@
 """Screening the surfaces before running them in full: a two-level fractional design.
 
 Every surface's friction, restitution and stiffness (``diagnosis/causes/surfaces.py``: 24
-factors) at the two ends of its *plausible* range (``diagnosis/plausible.py``), on a
+factors) at the two ends of its *plausible* range (the cause's ``plausible``), on a
 resolution-III two-level design: the first half of SALib's fractional factorial (a Sylvester
 Hadamard matrix of 32 runs without its constant column; its 7 columns beyond the 24 factors are dummies, whose "effects"
 measure the noise of an effect: seed-to-seed chaos of the runs).  Each design point runs the

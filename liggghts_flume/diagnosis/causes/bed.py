@@ -3,6 +3,7 @@ catch and tip stones) or a smooth bed.  Needs new runs."""
 
 import dataclasses
 
+from ..plausible import choice
 from . import Cause, register
 
 
@@ -13,6 +14,7 @@ class Bed(Cause):
     parameter = "bed (category)"
     kind = "categorical"
     categories = ("perforated", "smooth")
+    plausible = choice("a modelling choice: the perforated sheet or a smooth bed")
 
     def baseline(self, scenario, sensors):
         return scenario.flume.bed

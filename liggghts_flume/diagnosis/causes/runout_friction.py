@@ -6,6 +6,7 @@ a set-back wall.  Needs new runs."""
 
 from dataclasses import replace
 
+from ..plausible import Plausible
 from . import ContactCause, register
 
 
@@ -16,6 +17,8 @@ class RunoutFriction(ContactCause):
     parameter = "stone-run-out friction coefficient (-)"
     # 0.1 (wet glass) to 1.5 (rubber on rock); the chute's calibrated value is 0.38
     lo, hi = 0.1, 1.5
+    plausible = Plausible(0.35, 1.2, "the run-out floor (plywood, 0.35-0.7) with its landing "
+                          "pads' covers (to 1.2)", ("handbook_friction",))
 
     contact_field = "runout_friction"
     baseline_property = "runout_friction_input"

@@ -4,6 +4,7 @@ the drop tests, which the paper did on the sheet to spare the pads).  Needs new 
 
 from dataclasses import replace
 
+from ..plausible import Plausible
 from . import ContactCause, register
 
 
@@ -13,6 +14,7 @@ class RunoutRestitution(ContactCause):
     meaning = "stone-run-out-floor coefficient of restitution (LIGGGHTS input; no-tension)"
     parameter = "stone-run-out restitution input (-)"
     lo, hi = 0.06, 0.5        # as ``restitution``: hooke's floor, lost stones above 0.5
+    plausible = Plausible(0.1, 0.6, "plywood and the pads' covers", ("asteriou2018", "chau2002"))
 
     contact_field = "runout_restitution"
     baseline_property = "runout_restitution_input"

@@ -3,10 +3,10 @@ lag of this time constant (s); 0 is an ideal cell.  A lag flattens spikes shorte
 Post-processing only (re-sensing finished runs).
 
 The searched range is that of the joint fits (``diagnosis.features.RESPONSE_TIMES_S``, its
-smallest non-zero value to 1 s); the plausible one and its sources are in
-``diagnosis.plausible``."""
+smallest non-zero value to 1 s); the plausible one, with its sources, is below."""
 
-from ..features import RESPONSE_TIMES_S
+from ..features import BASE_RESPONSE_S, RESPONSE_TIMES_S
+from ..plausible import Plausible
 from . import Cause, register
 
 
@@ -19,6 +19,11 @@ class SensorResponseTime(Cause):
     lo, hi = min(t for t in RESPONSE_TIMES_S if t > 0), max(RESPONSE_TIMES_S)
     log_scale = True
     grid_points = 15
+    joint_axis, joint_nodes, joint_baseline = "response", RESPONSE_TIMES_S, BASE_RESPONSE_S
+    bound = "0 (an ideal dielectric) to 1 s (a foam that creeps over a whole test)"
+    pad_fields = ("response_time_s",)
+    plausible = Plausible(0.0, 0.05, "the compliant dielectric of a capacitive tactile cell "
+                          "responds in ms to tens of ms", ("dahiya2010", "gao2013"))
 
     def baseline(self, scenario, sensors):
         return float(sensors.response_time_s)

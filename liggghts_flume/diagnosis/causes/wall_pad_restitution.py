@@ -2,6 +2,7 @@
 a compliant dielectric under a polymer cover, where the drop tests measured the ebonite sheet).
 A lower value damps the rebound from the wall and the second impacts.  Needs new runs."""
 
+from ..plausible import PAD_RESTITUTION
 from . import ContactCause, register
 
 
@@ -11,6 +12,7 @@ class WallPadRestitution(ContactCause):
     meaning = "stone-wall-pad coefficient of restitution (LIGGGHTS input; no-tension)"
     parameter = "stone-wall-pad restitution input (-)"
     lo, hi = 0.06, 0.5        # as ``runout_restitution``
+    plausible = PAD_RESTITUTION
 
     contact_field = "wall_pad_restitution"
     baseline_property = "wall_pad_restitution_input"

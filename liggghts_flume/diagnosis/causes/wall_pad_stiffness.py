@@ -4,6 +4,7 @@ pad is a polymer layer.  The parameter is the stone-pad effective modulus over t
 stone-surface one (atom type 4's Young's modulus, ``ContactModel.wall_pad_modulus_ratio``):
 a softer pad lengthens each impact and lowers its raw peak, not its impulse.  Needs runs."""
 
+from ..plausible import PAD_STIFFNESS
 from . import ContactCause, register
 
 
@@ -16,6 +17,7 @@ class WallPadStiffness(ContactCause):
     # 8.9 GPa of the pfc_deformability Y*)
     lo, hi = 0.001, 1.0
     log_scale = True
+    plausible = PAD_STIFFNESS
 
     contact_field = "wall_pad_modulus_ratio"
     baseline_property = "wall_pad_modulus_ratio"
