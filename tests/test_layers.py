@@ -25,3 +25,18 @@ def test_contact_imports_only_the_validators_and_constants():
     tree = ast.parse((REPO / "liggghts_flume" / "contact.py").read_text())
     project = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.level}
     assert project == {"constants", "errors"}
+
+
+def test_every_postproc_module_is_in_one_of_its_three_rooms():
+    """postproc's reading, analysis and figures are layers of the one contract: a module that
+    is in none of them would escape it."""
+    import tomllib
+
+    cfg = tomllib.loads((REPO / "pyproject.toml").read_text())["tool"]["importlinter"]
+    layers = next(c for c in cfg["contracts"] if c["id"] == "layers")["layers"]
+    rooms = [{m.strip().removeprefix("postproc.") for m in layer.split(":")}
+             for layer in layers if layer.startswith("postproc.")]
+    assert len(rooms) == 3
+    modules = {p.stem for p in (REPO / "postproc").glob("*.py") if p.stem != "__init__"}
+    placed = set().union(*rooms)
+    assert modules == placed, (sorted(modules - placed), sorted(placed - modules))
