@@ -28,6 +28,8 @@ from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
 
+from postproc.run_files import LOG  # a run directory's file names have one home
+
 from .errors import SolverFailed, SolverNotFound, StonesLost, check_positive
 from .progress import progress_bar
 
@@ -171,7 +173,7 @@ def execute(run_dir: Path, deck: str = "in.liggghts", *, profile: Profile | None
     profile = profile or Profile()
     timeout_s = check_positive("timeout_s", timeout_s, "s")
     run_dir = Path(run_dir)
-    cmd = profile.command(deck, "log.liggghts", variables)
+    cmd = profile.command(deck, LOG, variables)
     bar = None
     if progress_total_s:
         bar = progress_bar(progress_total_s, description, "s simulated",
@@ -203,7 +205,7 @@ def execute(run_dir: Path, deck: str = "in.liggghts", *, profile: Profile | None
     reader.join(10)
     screen = "".join(reader.lines)
     (run_dir / "screen.txt").write_text(screen)
-    log_path = run_dir / "log.liggghts"
+    log_path = run_dir / LOG
     log = log_path.read_text(errors="replace") if log_path.exists() else ""
     error = find_error_line(screen) or find_error_line(log)
     tail = "".join(reader.lines[-20:])

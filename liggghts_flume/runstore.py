@@ -46,10 +46,11 @@ from datetime import datetime, timedelta, timezone
 from pathlib import Path
 from typing import Callable
 
+from postproc.run_files import MANIFEST  # a run directory's file names have one home
+
 from . import __version__
 from .errors import DamagedRun
 
-MANIFEST = "manifest.json"
 VERIFIED = ".verified.json"   # sizes and mtimes whose hashes were re-checked (a cache)
 CONTENT_SHA256 = "manifest_sha256"   # the manifest's own content hash, in the manifest
 LOCK = ".lock-"               # + the run's key: held (flock) while the run is being made

@@ -6,7 +6,6 @@ directories, never the deck writer or the runner.
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +14,7 @@ import pandas as pd
 from liggghts_flume.contact import cor_from_damping_ratio
 
 from .readers import read_dump_custom
+from .run_files import RunFiles
 from .plotting import pyplot
 
 SHAPE_STYLE = {"spheres": dict(marker="o", color="C0"), "clumps": dict(marker="s", color="C3")}
@@ -143,8 +143,9 @@ def plot_heap_profile(run_dir: Path, out: Path, *, title: str = "") -> Path:
     from .repose import height_field, repose_angle
 
     run_dir = Path(run_dir)
-    manifest = json.loads((run_dir / "manifest.json").read_text())
-    p = read_dump_custom(run_dir / "final_particles.txt")
+    files = RunFiles(run_dir)
+    manifest = files.read_manifest()
+    p = read_dump_custom(files.final_particles)
     s = p[["x", "y", "z", "radius"]].to_numpy()
     fit = repose_angle(s, toe_height_m=manifest["median_d_eq_m"])
     fig, (a0, a1) = plt.subplots(1, 2, figsize=(12, 4.8), constrained_layout=True,

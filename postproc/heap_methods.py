@@ -19,7 +19,6 @@ SEM and n per method.  Reads run directories only (final_particles.txt, manifest
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 
@@ -28,6 +27,7 @@ import pandas as pd
 
 from .readers import read_dump_custom
 from .repose import repose_angle
+from .run_files import RunFiles
 
 METHODS = {
     "top-to-toe, q0.9, 0-90 (calibration)": {},
@@ -42,7 +42,7 @@ METHODS = {
 
 
 def _spheres(run_dir: Path) -> np.ndarray:
-    df = read_dump_custom(Path(run_dir) / "final_particles.txt")
+    df = read_dump_custom(RunFiles(run_dir).final_particles)
     return df[["x", "y", "z", "radius"]].to_numpy()
 
 
@@ -50,7 +50,7 @@ def method_table(run_dirs) -> pd.DataFrame:
     rows = []
     for d in run_dirs:
         d = Path(d)
-        m = json.loads((d / "manifest.json").read_text())
+        m = RunFiles(d).read_manifest()
         s = _spheres(d)
         toe = float(m["median_d_eq_m"])
         for name, kw in METHODS.items():

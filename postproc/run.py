@@ -1,7 +1,8 @@
 """One finished flume run, read from its directory (never from the deck writer).
 
 The run directory holds ``manifest.json``, ``parts.json`` (mesh order, normals, pad cell
-layout), the force series, the pad contact snapshots, the body and particle dumps.
+layout), the force series, the pad contact snapshots, the body and particle dumps; their names
+are ``run_files.RunFiles``'.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from liggghts_flume.errors import ReadError
 
 from .readers import (dump_steps, read_ave_time, read_dump_custom, read_dump_local,
                       read_wall_contacts)
+from .run_files import RunFiles
 from .sensor import BASE_CAPACITY_PA, WALL_CAPACITY_PA, SensedForce, TactileSensor
 
 
@@ -70,11 +72,12 @@ class FlumeRunResult:
 
     def __init__(self, path: Path | str):
         self.path = Path(path)
-        for name in ("manifest.json", "parts.json"):
-            if not (self.path / name).exists():
-                raise ReadError(f"{self.path}: no {name}; not a finished flume run directory")
-        self.manifest = json.loads((self.path / "manifest.json").read_text())
-        self.parts = json.loads((self.path / "parts.json").read_text())
+        self.files = RunFiles(self.path)
+        for f in (self.files.manifest, self.files.parts):
+            if not f.exists():
+                raise ReadError(f"{self.path}: no {f.name}; not a finished flume run directory")
+        self.manifest = self.files.read_manifest()
+        self.parts = json.loads(self.files.parts.read_text())
         self.dt_s = float(self.manifest["timestep_s"])
         self._default_sensed: dict = {}
         self._signals: dict = {}
@@ -125,7 +128,7 @@ class FlumeRunResult:
     def forces_all(self) -> pd.DataFrame:
         """Box-car averaged force on each part (N, on the part), columns <part>_1..3, over
         the whole release, the final damped phase (deposit brought to rest) included."""
-        df = read_ave_time(self.path / "forces.txt")
+        df = read_ave_time(self.files.forces)
         # t_release is averaged like the forces: the mean time of each interval's n steps.
         # LIGGGHTS prints it with 6 significant digits, past t = 1 s in steps of 1e-5 s
         # against bins of ~5.4e-5 s: the printed bin widths were 5 or 6e-5 s, their median
@@ -164,21 +167,21 @@ class FlumeRunResult:
     def contacts(self) -> pd.DataFrame:
         """Pad contact snapshots: step, t_s, contact point px py pz (m; runs from 2026-12-21
         on), mesh, triangle, atom, force on the stone fx fy fz (N)."""
-        df = read_wall_contacts(self.path / "contacts.txt")
+        df = read_wall_contacts(self.files.contacts)
         df["t_s"] = (df["step"] - self.manifest["release_step"]) * self.dt_s
         pad_idx = [p.mesh_index for p in self.pads.values()]
         return df[df["mesh"].isin(pad_idx)].reset_index(drop=True)
 
     @cached_property
     def _contact_steps(self) -> np.ndarray:
-        return np.array(sorted(set(dump_steps(self.path / "contacts.txt"))), int)
+        return np.array(sorted(set(dump_steps(self.files.contacts))), int)
 
     def cell_snapshots(self, pad: str) -> tuple[np.ndarray, np.ndarray]:
         """(snapshot times (s), per-cell normal force (N), shape (n_snapshots, n*n))."""
         info = self.pads[pad]
         steps = self._contact_steps
         c = self.contacts[self.contacts["mesh"] == info.mesh_index]
-        cells = info.cells_of(c, str(self.path / "contacts.txt"))
+        cells = info.cells_of(c, str(self.files.contacts))
         # force on the pad = -(force on the stone); compressive normal = -(F_pad . n)
         fn = c[["fx", "fy", "fz"]].to_numpy() @ info.normal
         row = np.searchsorted(steps, c["step"].to_numpy(int))
@@ -218,7 +221,7 @@ class FlumeRunResult:
     @cached_property
     def bodies(self) -> pd.DataFrame:
         """Body kinematics: id, type, mass, x, v, omega (and quaternion for clumps)."""
-        path = self.path / "bodies.txt"
+        path = self.files.bodies
         if self.params["shape"] == "clumps":
             df = read_dump_local(path)
             df.columns = ["step", "id", "type", "mass", "x", "y", "z", "vx", "vy", "vz",
@@ -232,19 +235,19 @@ class FlumeRunResult:
     @cached_property
     def particles(self) -> pd.DataFrame:
         """Every sphere's position (m), velocity (m/s) and radius (m) in every frame."""
-        df = read_dump_custom(self.path / "particles.txt")
+        df = read_dump_custom(self.files.particles)
         df["t_s"] = (df["step"] - self.manifest["release_step"]) * self.dt_s
         return df
 
     def particle_frame(self, t_s: float) -> pd.DataFrame:
         """The particle frame nearest ``t_s`` (s after the release), parsing that frame only
         (the default run's particles.txt is 8 MB; a render needs one of its 90 frames)."""
-        steps = np.array(dump_steps(self.path / "particles.txt"))
+        steps = np.array(dump_steps(self.files.particles))
         if steps.size == 0:
-            raise ReadError(f"{self.path / 'particles.txt'}: no frames")
+            raise ReadError(f"{self.files.particles}: no frames")
         times = (steps - self.manifest["release_step"]) * self.dt_s
         step = steps[np.argmin(np.abs(times - t_s))]
-        df = read_dump_custom(self.path / "particles.txt", steps=[step])
+        df = read_dump_custom(self.files.particles, steps=[step])
         df["t_s"] = (df["step"] - self.manifest["release_step"]) * self.dt_s
         return df
 

@@ -50,10 +50,9 @@ def resting_load(result: FlumeRunResult, pads: list[str], window_s: float = 0.05
                  rest_speed_m_s: float = 0.01) -> RestingLoad:
     """The pads' final load against the weight at rest on them (see the module docstring)."""
     check_positive("rest_speed_m_s", rest_speed_m_s, "m/s")
-    path = result.path
-    walls = _last_frame(read_wall_contacts(path / "final_walls.txt"))
-    pairs = _last_frame(read_dump_local(path / "final_pairs.txt"))
-    atoms = _last_frame(read_dump_custom(path / "final_particles.txt"))
+    walls = _last_frame(read_wall_contacts(result.files.final_walls))
+    pairs = _last_frame(read_dump_local(result.files.final_pairs))
+    atoms = _last_frame(read_dump_custom(result.files.final_particles))
     pairs.columns = ["step", "a", "b", "periodic", "fx", "fy", "fz"]
     body_col = "mol" if "mol" in atoms.columns else "id"
     atom_body = dict(zip(atoms["id"].astype(int), atoms[body_col].astype(int)))

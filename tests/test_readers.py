@@ -97,3 +97,27 @@ def test_thermo_blocks_of_a_log(tmp_path):
 def test_an_unreadable_vtk_file_is_a_read_error(tmp_path):
     with pytest.raises(ReadError, match="not a readable VTK file"):
         read_vtk(write(tmp_path, "not vtk at all\n", "x.vtk"))
+
+
+def test_the_readers_names_of_a_run_s_files_are_the_ones_the_decks_write():
+    """postproc.run_files names what the deck templates dump (experiments' FILES, which the
+    readers may not import): the two tables cannot drift apart."""
+    from liggghts_flume.experiments import flume, heap
+    from postproc.run_files import RunFiles
+
+    files = RunFiles("run")
+    for table in (flume.FILES, heap.FILES):
+        for what, name in table.items():
+            if hasattr(RunFiles, what):
+                assert getattr(files, what).name == name, what
+    assert set(flume.FILES) <= {n for n in dir(RunFiles) if not n.startswith("_")}
+
+
+def test_a_run_directory_without_a_manifest_is_refused_by_name(tmp_path):
+    from postproc.run_files import RunFiles
+
+    with pytest.raises(ReadError, match="no manifest.json"):
+        RunFiles(tmp_path).read_manifest()
+    (tmp_path / "manifest.json").write_text("{not json")
+    with pytest.raises(ReadError, match="not JSON"):
+        RunFiles(tmp_path).read_manifest()

@@ -4,7 +4,6 @@ for, the report and ParaView export of a run, and the checks of every verb's arg
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 from ..errors import FlumeInputError, check_int, check_nonempty, check_writable
@@ -98,13 +97,13 @@ def report_run(run_dir: Path, out: Path, model=None, response_times_s=None) -> i
     """A finished run's summary and figures written to ``out`` and its headline numbers
     printed (run, plot, demo and, through sweep.verbs.run_file, ``flume run FILE``)."""
     from postproc.report import flume_report
+    from postproc.run_files import RunFiles
 
     summary = flume_report(run_dir, out, pad=None if model is None else model.pad,
                            model_label="baseline" if model is None else model.label(),
                            response_times_s=response_times_s)
     meas = ""
-    n_stones = json.loads((Path(run_dir) / "manifest.json").read_text())["parameters"].get(
-        "n_stones")
+    n_stones = RunFiles(run_dir).read_manifest()["parameters"].get("n_stones")
     if n_stones is not None:       # a reduced cluster: the lab's value is of the full one
         meas = f"   (a reduced cluster of {n_stones} stones: no lab value to compare)"
     elif summary["measured_mean_N"] is not None:

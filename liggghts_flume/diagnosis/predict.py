@@ -11,7 +11,6 @@ pool, one LIGGGHTS per worker, with a progress bar.
 
 from __future__ import annotations
 
-import json
 import math
 import os
 from pathlib import Path
@@ -24,8 +23,9 @@ from ..experiments.retry import run_or_retry
 from ..errors import SolverFailed
 from ..runstore import RunStore
 from ..scenario import Scenario
-from .causes import SensorSettings
+from postproc.run_files import RunFiles
 
+from .causes import SensorSettings
 from .features import LOCATION_PAD  # the pads of a measured location: one table
 
 
@@ -50,7 +50,7 @@ def _task(scenario: Scenario, store_root: str, sensors: tuple[SensorSettings, ..
     """Worker: run (or reuse) one flume run and observe it under each sensor model; a run
     that loses a stone is retried at a finer step, as in the campaign."""
     path = run_or_retry(scenario, RunStore(store_root))
-    manifest = json.loads((path / "manifest.json").read_text())
+    manifest = RunFiles(path).read_manifest()
     if manifest.get("n_stones_lost", 0):
         raise SolverFailed(f"{manifest['n_stones_lost']} stones lost", path)
     return {"run_dir": str(path), "observations": observe(path, sensors),
