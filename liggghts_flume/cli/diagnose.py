@@ -14,7 +14,9 @@ def add_parsers(sub) -> None:
                                           "planted (for testing the diagnosis)")
     p.add_argument("--effect", action="append", default=[], metavar="NAME=VALUE",
                    help="a cause switched on (repeatable); none: the baseline model")
-    p.add_argument("--scenario", default="small", help="small (reduced flume) or paper")
+    p.add_argument("--scenario", default="small", help="small (reduced flume), runout, landing, "
+                   "paper, or a diagnosis scenario file (.toml: a scenario file's sections and a "
+                   "[diagnosis] table; diagnosis/scenarios.py load_diagnosis_file)")
     p.add_argument("--seed", type=int, default=1, help="packings and measurement noise")
     p.add_argument("--out", required=True, help="CSV in the schema of inputs/measured")
     p.add_argument("--truth", default=None, help="JSON with the planted effects")
@@ -27,7 +29,9 @@ def add_parsers(sub) -> None:
     p.add_argument("--measured", default=None, help="CSV: cluster, angle_deg, offset_m, "
                    "location, test, force_N (as inputs/measured/*.csv); default: the paper's "
                    "Tables 2-3 (with --scenario paper only)")
-    p.add_argument("--scenario", default="small", help="small (reduced flume) or paper")
+    p.add_argument("--scenario", default="small", help="small (reduced flume), runout, landing, "
+                   "paper, or a diagnosis scenario file (.toml: a scenario file's sections and a "
+                   "[diagnosis] table; diagnosis/scenarios.py load_diagnosis_file)")
     p.add_argument("--out", required=True, help="report directory (report.md, report.json)")
     p.add_argument("--causes", default=None,
                    help="comma-separated candidates (default: rolling_friction, friction, "

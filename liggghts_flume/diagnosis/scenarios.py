@@ -9,6 +9,10 @@ with the campaign's runs as the baseline (the same Scenarios, so the same run di
 Held-out folds: ``small`` holds out wall offsets (fit at x = 0, judge at x = 0.25 m, and back);
 ``paper`` holds out clusters (fit on C1, judge on C2, and back); ``runout`` and ``landing``
 (walls set back, so that a run-out or landing-pad property shows) hold out slope angles.
+
+A user's own scenario is a TOML file (:func:`load_diagnosis_file`): a scenario file's sections
+(``flume init``: the baseline case, its flume, stones, contact and pads) and a ``[diagnosis]``
+table with the configurations, the seeds, the folds and the values tried per run cause.
 """
 
 from __future__ import annotations
@@ -16,10 +20,13 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field
 
-from ..errors import FlumeInputError
+from pathlib import Path
+
+from ..errors import FlumeInputError, check_choice
 from ..geometry import Flume
 from ..scenario import RunControl, Scenario
-from .causes import SensorSettings
+from ..scenario_file import SECTIONS, read_toml, scenario_from_dict
+from .causes import SensorSettings, get_cause
 
 
 @dataclass(frozen=True)
@@ -42,6 +49,8 @@ class DiagnosisScenario:
     def scenario(self, cluster: str, angle_deg: float, offset_m: float, seed: int) -> Scenario:
         flume = dataclasses.replace(self.base.flume, slope_angle_deg=float(angle_deg),
                                     wall_offset_m=float(offset_m))
+        if cluster == getattr(self.base.cluster, "name", None):
+            cluster = self.base.cluster          # a scenario file's own stones, by their name
         return self.base.replace(flume=flume, cluster=cluster, seed=int(seed))
 
     def locations(self, offset_m: float) -> tuple[str, ...]:
@@ -117,7 +126,105 @@ def _paper() -> DiagnosisScenario:
 SCENARIOS = {"small": _small, "runout": _runout, "landing": _landing, "paper": _paper}
 
 
+FOLD_KEYS = ("cluster", "angle_deg", "offset_m")
+DIAGNOSIS_KEYS = ("configurations", "seeds", "variant_seeds", "fold_by", "grid_points")
+
+
 def get_scenario(name: str) -> DiagnosisScenario:
+    """A named scenario, or a user's scenario file (a path ending in .toml)."""
+    if str(name).endswith(".toml"):
+        return load_diagnosis_file(name)
     if name not in SCENARIOS:
-        raise FlumeInputError("scenario", name, f"one of {', '.join(SCENARIOS)}")
+        raise FlumeInputError("scenario", name, f"one of {', '.join(SCENARIOS)}, or a "
+                              ".toml diagnosis scenario file")
     return SCENARIOS[name]()
+
+
+def load_diagnosis_file(path: Path | str) -> DiagnosisScenario:
+    """A diagnosis scenario from a TOML file: the baseline case in a scenario file's
+    sections (``scenario_file``: every key optional, the paper's case by default) and
+
+        [diagnosis]
+        configurations = [["C1", 30, 0.0], ["C1", 45, 0.25]]  # cluster, slope (deg), wall (m)
+        seeds = [1, 2, 3]          # baseline runs a configuration
+        variant_seeds = [1]        # runs a configuration of a run cause's other values
+        fold_by = "offset_m"       # the held-out folds: cluster | angle_deg | offset_m
+        [diagnosis.grid_points]    # values tried per run cause: a count, or the values
+        rolling_friction = [0.3, 0.5]
+
+    Errors name the file, the key, the value and what is allowed."""
+    path, _, doc = read_toml(path, "diagnosis scenario file")
+    where = str(path)
+    doc = dict(doc)
+    for sec in doc:
+        if sec not in (*SECTIONS, "diagnosis"):
+            raise FlumeInputError(f"{where}: section", sec, ", ".join(
+                f"[{s}]" for s in (*SECTIONS, "diagnosis")))
+    diag = doc.pop("diagnosis", None)
+    if not isinstance(diag, dict):
+        raise FlumeInputError(f"{where}: [diagnosis]", diag, "a table with configurations = "
+                              "[[cluster, angle_deg, offset_m], ...]")
+    for key in diag:
+        if key not in DIAGNOSIS_KEYS:
+            raise FlumeInputError(f"{where}: [diagnosis] key", key, ", ".join(DIAGNOSIS_KEYS))
+    sf = scenario_from_dict(doc, where=where, base_dir=path.parent, path=path)
+    configs = _configurations(diag.get("configurations"), where)
+    seeds = _seeds(diag.get("seeds", [1, 2, 3]), f"{where}: [diagnosis] seeds")
+    variant_seeds = _seeds(diag.get("variant_seeds", [1]), f"{where}: [diagnosis] variant_seeds")
+    fold_by = check_choice(f"{where}: [diagnosis] fold_by", diag.get("fold_by", "offset_m"),
+                           FOLD_KEYS)
+    folds = {c[FOLD_KEYS.index(fold_by)] for c in configs}
+    if len(folds) < 2:
+        raise FlumeInputError(f"{where}: [diagnosis] fold_by", fold_by,
+                              "a key whose values differ between configurations (each fold is "
+                              f"judged on the others'); the configurations have one: {folds}")
+    grid = diag.get("grid_points", {})
+    if not isinstance(grid, dict):
+        raise FlumeInputError(f"{where}: [diagnosis.grid_points]", grid, "a table cause = values")
+    sc = DiagnosisScenario(path.stem, sf.scenario, configs, seeds, variant_seeds, fold_by,
+                           sf.pad, {k: (tuple(v) if isinstance(v, list) else v)
+                                    for k, v in grid.items()})
+    for name in grid:
+        try:
+            cause = get_cause(name)
+            if cause.role != "run":
+                raise FlumeInputError(name, grid[name], "a run cause (pad causes are read on "
+                                      "the features' grid, choices try every category)")
+            sc.grid(cause)
+        except FlumeInputError as err:
+            raise FlumeInputError(f"{where}: [diagnosis.grid_points] {err.parameter}",
+                                  err.value, err.allowed) from None
+    for cfg in configs:                 # every configuration a valid run of the baseline
+        try:
+            sc.scenario(*cfg, seeds[0])
+        except FlumeInputError as err:
+            raise FlumeInputError(f"{where}: [diagnosis] configuration {list(cfg)}: "
+                                  f"{err.parameter}", err.value, err.allowed) from None
+    return sc
+
+
+def _configurations(raw, where: str) -> tuple[tuple[str, float, float], ...]:
+    what = "a list of [cluster, angle_deg, offset_m], e.g. [[\"C1\", 30, 0.0]]"
+    if not isinstance(raw, list) or not raw:
+        raise FlumeInputError(f"{where}: [diagnosis] configurations", raw, what)
+    out = []
+    for item in raw:
+        ok = (isinstance(item, list) and len(item) == 3 and isinstance(item[0], str)
+              and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in item[1:]))
+        if not ok:
+            raise FlumeInputError(f"{where}: [diagnosis] configurations", item, what)
+        cfg = (item[0], float(item[1]), float(item[2]))
+        if cfg in out:
+            raise FlumeInputError(f"{where}: [diagnosis] configurations", item,
+                                  "each configuration once")
+        out.append(cfg)
+    return tuple(out)
+
+
+def _seeds(raw, name: str) -> tuple[int, ...]:
+    ok = (isinstance(raw, list) and raw and len(set(raw)) == len(raw)
+          and all(isinstance(s, int) and not isinstance(s, bool) and 0 <= s < 10 ** 6
+                  for s in raw))
+    if not ok:
+        raise FlumeInputError(name, raw, "a list of distinct integers in [0, 1e6)")
+    return tuple(raw)
