@@ -39,6 +39,9 @@ def add_parsers(sub) -> None:
     p.add_argument("--workers", type=int, default=None)
     p.add_argument("--store", default="runs")
     p.add_argument("--bootstrap", type=int, default=2000, help="bootstrap resamples (default 2000)")
+    p.add_argument("--scheduler", default=None,
+                   help="a Dask distributed scheduler address (tcp://host:8786) for the runs "
+                        "instead of the local pool (the store on a path every worker shares)")
     p.set_defaults(func=cmd_diagnose, outputs={"store": "dir", "out": "dir"},
                    counts=("workers", "bootstrap"))
 
@@ -66,6 +69,13 @@ def cmd_diagnose(a) -> int:
         raise FlumeInputError("--measured", None, f"a measured CSV: the default (the paper's "
                               f"Tables 2-3) has only cells of --scenario paper, not of "
                               f"{a.scenario!r} (flume synthesize makes one)")
+    if a.scheduler and a.workers is not None:
+        raise FlumeInputError("--workers", a.workers, "not with --scheduler (the cluster has "
+                              "its own)")
+    if a.scheduler:
+        from ..campaign.execute import check_scheduler
+
+        check_scheduler(a.scheduler, name="--scheduler")
     read_measured(a.measured, sc)          # the whole file checked before any run
     causes = None
     if a.causes is not None:
@@ -74,7 +84,7 @@ def cmd_diagnose(a) -> int:
             raise FlumeInputError("--causes", a.causes, "a comma-separated list of causes")
         check_causes(causes)
     rep = diagnose(a.measured, a.scenario, out_dir=a.out, causes=causes, store_root=a.store,
-                   workers=a.workers, n_boot=a.bootstrap)
+                   workers=a.workers, n_boot=a.bootstrap, scheduler=a.scheduler)
     print(summary_line(rep) + f"\nreport: {Path(a.out) / 'report.md'}")
     return 0
 

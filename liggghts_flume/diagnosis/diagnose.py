@@ -92,14 +92,17 @@ def planned_runs(sc: DiagnosisScenario, configs, causes) -> list[tuple[str, obje
 
 
 def run_features(sc: DiagnosisScenario, configs, causes, *, store_root: str = "runs",
-                 workers: int | None = None) -> tuple[pd.DataFrame, int, list[dict]]:
-    """The features of the runs ``planned_runs`` lists (run where the store lacks them), the
+                 workers: int | None = None, executor=None
+                 ) -> tuple[pd.DataFrame, int, list[dict]]:
+    """The features of the runs ``planned_runs`` lists (run where the store lacks them, on
+    ``executor``: the local pool by default, or a ``campaign.execute.DaskExecutor``), the
     number of runs, and the variant runs that failed (left out, reported); a failed baseline
     run raises."""
     from .variants import ensure_runs
 
     plan = planned_runs(sc, configs, causes)
-    done = ensure_runs([s for _, _, s in plan], store_root=store_root, workers=workers)
+    done = ensure_runs([s for _, _, s in plan], store_root=store_root, workers=workers,
+                       executor=executor)
     failed, dirs = [], []
     for (kind, value, _), (scen, res) in zip(plan, done):
         if not isinstance(res, Exception):
@@ -118,17 +121,22 @@ def run_features(sc: DiagnosisScenario, configs, causes, *, store_root: str = "r
 def diagnose(measured_path, scenario: str | DiagnosisScenario = "small", *,
              out_dir: Path | str | None = None, causes: list[str] | None = None,
              store_root: str = "runs", workers: int | None = None, n_boot: int = 2000,
-             figures: bool = True) -> dict:
+             figures: bool = True, scheduler: str | None = None) -> dict:
     """Run the whole criticism on ``measured_path``; write ``out_dir/report.json``,
-    ``report.md`` and the figures; return the report."""
+    ``report.md`` and the figures; return the report.  The runs go to the local pool
+    (``workers``), or to the Dask scheduler at ``scheduler`` (tcp://host:8786; the store a
+    path every worker shares, docs/many-machines.md)."""
+    from ..campaign.execute import DaskExecutor
     from .round2 import criticize
 
     t0 = time.monotonic()
     sc = get_scenario(scenario) if isinstance(scenario, str) else scenario
     names = check_causes(DEFAULT_CAUSES if causes is None else causes)
     measured = read_measured(measured_path, sc)
+    executor = DaskExecutor(scheduler) if scheduler else None
     feats, n_runs, failed = run_features(sc, configurations(measured), names,
-                                         store_root=store_root, workers=workers)
+                                         store_root=store_root, workers=workers,
+                                         executor=executor)
     t_runs = time.monotonic() - t0
     rep = criticize(feats, out_dir, measured_path=measured_path, n_boot=n_boot,
                     figures=figures, fold_by=sc.fold_by, candidates=names,

@@ -206,7 +206,9 @@ def _features_or_error(run_dir: str, cache_dir: str | None):
     except ReadError as exc:                 # a damaged run is named, never a silent NaN
         return None, f"{run_dir}: {exc}"
     if cached is not None:
-        write_features(df, cached)
+        # what a later call reads back: the first diagnosis and its re-run see one table
+        # (the cache's peaks have 4 significant digits)
+        return pd.read_csv(write_features(df, cached)), None
     return df, None
 
 

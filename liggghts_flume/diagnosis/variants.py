@@ -69,13 +69,18 @@ def variant_scenarios(variants: dict[str, list[float]], shapes=("spheres",), see
 
 
 def ensure_runs(scenarios: list[Scenario], *, store_root: str = "runs",
-                workers: int | None = None) -> list:
-    """Run the scenarios that have no finished run (reusing the others); returns
-    [(scenario, run dir or the exception)]."""
+                workers: int | None = None, executor=None) -> list:
+    """Run the scenarios that have no finished run (reusing the others) on ``executor`` (the
+    campaign's: ``LocalPool(workers)`` by default, or a ``DaskExecutor``, whose workers get
+    the store's absolute path); returns [(scenario, run dir or the exception)]."""
+    if executor is None:
+        executor = LocalPool(workers)
+    else:                    # the workers share the store at the same absolute path
+        store_root = str(Path(store_root).resolve())
     calls = [(sc, store_root) for sc in scenarios]
     out: list = [None] * len(calls)
     with counter(len(calls), "criticism runs") as bar:
-        for i, res, err in LocalPool(workers).map_unordered(_run, calls):
+        for i, res, err in executor.map_unordered(_run, calls):
             out[i] = (scenarios[i], err if err is not None else res)
             bar.update(1)
     return out
