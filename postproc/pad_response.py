@@ -189,6 +189,23 @@ class PadSignal:
         out[maybe] = np.where(has, capped, v[maybe])
         return out
 
+    def phase_bins(self, model: PadModel) -> np.ndarray:
+        """The bins that end nearest the frame times k / rate_hz (k = 1, 2, ... within the
+        record): one phase of the frames, the one a force-time curve draws."""
+        n = int(np.floor(self.t[-1] * model.rate_hz + 1e-9))
+        k = np.rint((np.arange(1, n + 1) / model.rate_hz - self.t[0]) / self.bin_s).astype(int)
+        return k[(k >= 0) & (k < self.t.size)]
+
+    def saturated_cells(self, model: PadModel, bins: np.ndarray) -> np.ndarray:
+        """How many cells read at their capacity in the frames ending at ``bins``."""
+        bins = np.asarray(bins, int)
+        if self.active.size == 0 or bins.size == 0:
+            return np.zeros(bins.size, int)
+        split, _ = self._split_of(model)
+        cap = model.capacity_pa * self.cell_area[self.active]
+        load = self.framed(model)[bins, None] * split[bins]
+        return np.count_nonzero(load > cap[None, :], axis=1)
+
     def expected_peak(self, model: PadModel) -> float:
         """The peak frame averaged over a uniform frame phase (N)."""
         v = self.frame_values(model)

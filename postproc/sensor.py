@@ -8,6 +8,10 @@ Wall" section) times its area.  The data-acquisition system reports frames at
 period, 10 ms) are an assumption typical of large capacitive arrays, and the model
 criticism treats the window as a candidate cause (``sensor_window``).
 
+The reading itself is :mod:`postproc.pad_response`'s (a :class:`TactileSensor` is one
+:class:`~postproc.pad_response.PadModel`, ``pad_model()``): this module gives the frames of
+one phase as a time series, for force-time curves, exports and a run's summary.
+
 Inputs (from the run's output, see :mod:`postproc.run`):
 * the pad's total normal force as a box-car averaged series at the deck's force rate
   (exact impulse: LIGGGHTS sums the mesh force every step), and
@@ -25,7 +29,7 @@ import numpy as np
 
 from liggghts_flume.errors import FlumeInputError, check_positive
 
-from .pad_response import BASE_CAPACITY_PA, WALL_CAPACITY_PA
+from .pad_response import BASE_CAPACITY_PA, WALL_CAPACITY_PA  # noqa: F401  (the sensor's users)
 
 
 @dataclass(frozen=True)
@@ -58,70 +62,31 @@ class TactileSensor:
     def window(self) -> float:
         return 1.0 / self.sampling_rate_hz if self.window_s is None else self.window_s
 
-    def frame_times(self, t_end: float) -> np.ndarray:
-        n = int(np.floor(t_end * self.sampling_rate_hz + 1e-9))
-        return np.arange(1, n + 1) / self.sampling_rate_hz
-
-    def window_means(self, t_bin_end: np.ndarray, force_bin: np.ndarray,
-                     frame_t: np.ndarray) -> np.ndarray:
-        """Mean of a box-car series over (t - window, t] at each frame time t.
-
-        ``force_bin[i]`` is the mean force over (t_bin_end[i-1], t_bin_end[i]].
-        """
-        from .pad_response import check_series
-
-        t_bin_end, force_bin = check_series(t_bin_end, force_bin)
-        dt = np.diff(t_bin_end)
-        t0 = t_bin_end[0] - dt[0]
-        edges = np.concatenate([[t0], t_bin_end])
-        impulse = np.concatenate([[0.0], np.cumsum(force_bin * np.diff(edges))])
-        upper = np.interp(frame_t, edges, impulse)
-        lower = np.interp(frame_t - self.window, edges, impulse)
-        return (upper - lower) / self.window
-
     def sense(self, t_bin_end, normal_force_bin, *, cell_area_m2: np.ndarray | None = None,
               snapshot_t: np.ndarray | None = None, snapshot_cells: np.ndarray | None = None
               ) -> "SensedForce":
-        """Sensed total normal force per frame.
+        """Sensed total normal force per frame, at the frame times k / sampling_rate_hz (one
+        phase of the frames: :meth:`postproc.pad_response.PadSignal.phase_bins`).  The frames
+        are the pad model's own (``PadSignal.frame_values``: one implementation of a reading;
+        the expected peak over the phase is ``PadSignal.expected_peak``).
 
         ``snapshot_cells`` is (n_snapshots, n_cells) of instantaneous normal force per cell
         at ``snapshot_t``; without it, saturation cannot be applied and is skipped
         (``saturation_applied`` False).
         """
-        from .pad_response import bin_width_s, first_order_response
+        from .pad_response import PadSignal, check_series
 
-        t_bin_end = np.asarray(t_bin_end, float)
-        frame_t = self.frame_times(t_bin_end[-1])
-        f = np.asarray(normal_force_bin, float)
-        if self.response_time_s > 0 and f.size > 1:
-            f = first_order_response(f, bin_width_s(t_bin_end), self.response_time_s)
-        if self.frame == "scan":
-            k = np.clip(np.searchsorted(t_bin_end, frame_t, side="left"), 0, f.size - 1)
-            total = f[k]
-        else:
-            total = self.window_means(t_bin_end, f, frame_t)
-        sensed = total.copy()
-        saturated = np.zeros(frame_t.size, dtype=int)
+        t, f = check_series(t_bin_end, normal_force_bin)
         applied = snapshot_cells is not None and cell_area_m2 is not None
         if applied:
-            cap = self.capacity_pa * np.asarray(cell_area_m2, float)
-            snapshot_t = np.asarray(snapshot_t, float)
-            load = np.clip(np.asarray(snapshot_cells, float), 0.0, None)
-            for k, tk in enumerate(frame_t):
-                if self.frame == "scan":    # the latest snapshot
-                    inside = np.zeros(snapshot_t.size, bool)
-                    j = np.searchsorted(snapshot_t, tk, side="right") - 1
-                    if j >= 0:
-                        inside[j] = True
-                else:
-                    inside = (snapshot_t > tk - self.window) & (snapshot_t <= tk)
-                share = load[inside].sum(axis=0)
-                if share.sum() <= 0 or total[k] <= 0:
-                    continue
-                cells = total[k] * share / share.sum()
-                saturated[k] = int(np.count_nonzero(cells > cap))
-                sensed[k] = np.minimum(cells, cap).sum()
-        return SensedForce(frame_t, total, sensed, saturated, applied, self)
+            signal = PadSignal(t, f, snapshot_t, snapshot_cells, cell_area_m2)
+        else:                                   # no cells: nothing to saturate
+            signal = PadSignal(t, f, np.zeros(0), np.zeros((0, 1)), np.ones(1))
+        model = self.pad_model()
+        bins = signal.phase_bins(model)
+        return SensedForce(signal.t[bins], signal.framed(model)[bins],
+                           signal.frame_values(model)[bins],
+                           signal.saturated_cells(model, bins), applied, self)
 
 
 @dataclass(frozen=True)

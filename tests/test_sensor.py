@@ -14,8 +14,9 @@ def _pulse(rate_hz=20000.0, t_end=0.1, t0=0.03, width=0.0005, peak=1000.0):
 def test_window_mean_preserves_impulse_and_lowers_a_short_peak():
     t, f = _pulse()
     s = TactileSensor(sampling_rate_hz=1000.0, window_s=0.005)
-    frames = s.frame_times(t[-1])
-    mean = s.window_means(t, f, frames)
+    out = s.sense(t, f)
+    assert np.allclose(out.t_s, np.arange(1, 101) / 1000.0)      # frames at k / rate
+    mean = out.unsaturated_N
     # a 0.5 ms, 1000 N pulse averaged over 5 ms: 100 N at most
     assert mean.max() == pytest.approx(100.0, rel=1e-6)
     # windows tile the record when window == 5 frame periods: every frame sees the impulse 5x
@@ -45,6 +46,32 @@ def test_saturation_caps_each_cell():
     spread = s.sense(t, np.full(t.size, 30.0), cell_area_m2=area, snapshot_t=snap_t,
                      snapshot_cells=np.full((3, 4), 7.5))
     assert spread.sensed_N[2] == pytest.approx(30.0)
+
+
+def test_the_frames_of_a_curve_are_one_phase_of_the_expected_peak_s():
+    """One implementation of a reading: the frames ``sense`` draws are those the expected
+    peak averages over phases, at the phase whose frames end at k / rate."""
+    from postproc.pad_response import PadSignal
+
+    rng = np.random.default_rng(3)
+    t = np.arange(1, 4001) / 20000.0 + 1.3e-5          # bins not aligned with the frames
+    f = np.where(rng.random(t.size) < 0.01, rng.uniform(0, 2000, t.size), 0.0)
+    area = np.full(4, 0.01)
+    snap_t = np.arange(0.0005, 0.2, 0.001)
+    snaps = rng.uniform(0, 10, (snap_t.size, 4))
+    for s in (TactileSensor(capacity_pa=2000.0, sampling_rate_hz=100.0),
+              TactileSensor(capacity_pa=2000.0, sampling_rate_hz=50.0, frame="scan"),
+              TactileSensor(capacity_pa=2000.0, response_time_s=0.003)):
+        out = s.sense(t, f, cell_area_m2=area, snapshot_t=snap_t, snapshot_cells=snaps)
+        sig = PadSignal(t, f, snap_t, snaps, area)
+        period = int(round(1.0 / (s.sampling_rate_hz * sig.bin_s)))
+        values = sig.frame_values(s.pad_model())
+        phases = [values[p::period].max() for p in range(period)]
+        assert out.peak_N in phases
+        assert min(phases) <= out.peak_N <= max(phases)
+        assert np.mean(phases) == pytest.approx(sig.expected_peak(s.pad_model()), rel=1e-9)
+        assert np.all(np.abs(out.t_s - np.rint(out.t_s * s.sampling_rate_hz)
+                             / s.sampling_rate_hz) <= sig.bin_s / 2 + 1e-12)
 
 
 @pytest.mark.parametrize("kw", [{"capacity_pa": 0}, {"sampling_rate_hz": -1}, {"window_s": 0}])
