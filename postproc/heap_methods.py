@@ -15,6 +15,9 @@ by variants of each choice:
 
 ``method_table(run_dirs)`` gives one row per heap and method; ``method_summary`` the mean, SD,
 SEM and n per method.  Reads run directories only (final_particles.txt, manifest.json).
+
+    python -m postproc.heap_methods runs/heap-* --out heap_methods.csv
+      -> heap_methods.csv (a row per heap and method) and heap_methods_summary.csv
 """
 
 from __future__ import annotations
@@ -76,3 +79,26 @@ def method_summary(table: pd.DataFrame) -> pd.DataFrame:
     base = out.iloc[0]["mean_deg"]
     out["minus_calibration_deg"] = out["mean_deg"] - base
     return out.reset_index()
+
+
+def main(argv=None) -> int:
+    import argparse
+
+    ap = argparse.ArgumentParser(prog="python -m postproc.heap_methods",
+                                 description="a heap's angle by every measuring method")
+    ap.add_argument("run_dirs", nargs="+", help="finished heap run directories")
+    ap.add_argument("--out", required=True, help="CSV of a row per heap and method; the "
+                    "summary goes beside it as <stem>_summary.csv")
+    a = ap.parse_args(argv)
+    table = method_table(a.run_dirs)
+    out = Path(a.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    table.to_csv(out, index=False)
+    summary = method_summary(table)
+    summary.to_csv(out.with_name(f"{out.stem}_summary.csv"), index=False)
+    print(summary.round(2).to_string(index=False))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

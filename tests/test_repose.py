@@ -70,3 +70,39 @@ def test_bad_measurement_arguments_name_the_parameter(kw, name):
 def test_spheres_must_be_an_n_by_4_array():
     with pytest.raises(FlumeInputError, match="spheres"):
         repose_angle(np.zeros((5, 3)))
+
+
+def _heap_run_dir(path, spheres, seed):
+    """A heap run directory as the heap experiment leaves it: its final spheres (a LIGGGHTS
+    ``dump custom`` frame) and a manifest with the median stone size."""
+    import json
+
+    path.mkdir()
+    n = len(spheres)
+    rows = "\n".join(f"{i + 1} {x:.6f} {y:.6f} {z:.6f} {r:.6f}"
+                     for i, (x, y, z, r) in enumerate(spheres))
+    (path / "final_particles.txt").write_text(
+        f"ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n{n}\nITEM: BOX BOUNDS ff ff ff\n"
+        f"-1 1\n-1 1\n0 1\nITEM: ATOMS id x y z radius\n{rows}\n")
+    (path / "manifest.json").write_text(json.dumps(
+        {"median_d_eq_m": 0.024, "parameters": {"seed": seed}}))
+    return path
+
+
+def test_every_measuring_method_reads_a_cone_near_its_slope(tmp_path):
+    """postproc.heap_methods on heaps of known slope: the calibration's method within 1 deg,
+    every other method (another fit, envelope, face or toe) within 4 deg, and the summary
+    the methods' mean over the heaps."""
+    from postproc.heap_methods import METHODS, main, method_summary, method_table
+
+    dirs = [_heap_run_dir(tmp_path / f"heap-{s}", synthetic_heap(
+        26.2, height_m=0.25, r_range_m=(0.006, 0.012), noise_m=0.005, seed=s), s)
+        for s in range(3)]
+    table = method_table(dirs)
+    assert len(table) == 3 * len(METHODS)
+    summary = method_summary(table).set_index("method")
+    assert summary.iloc[0]["mean_deg"] == pytest.approx(26.2, abs=1.0)
+    assert (summary["mean_deg"] - 26.2).abs().max() < 4.0
+    assert (summary["n"] == 3).all()
+    assert main([str(d) for d in dirs] + ["--out", str(tmp_path / "m.csv")]) == 0
+    assert (tmp_path / "m_summary.csv").exists()
