@@ -4,6 +4,7 @@ file used by flume runs, the sweep machinery and bad input."""
 import dataclasses
 import math
 import shutil
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -299,3 +300,33 @@ def test_the_default_contact_is_chosen_in_one_function_not_on_construction(calib
     assert written_out.replace(shape="spheres").contact_model == real("spheres")
     own = Scenario(contact=ContactModel(friction=0.5))
     assert own.replace(shape="spheres").contact_model.friction == 0.5
+
+
+@pytest.mark.liggghts
+@pytest.mark.slow
+def test_a_heap_calibration_end_to_end_writes_its_section(tmp_path, store):
+    """``calibrate_heap`` on a tiny plan (spheres, 20 stones, two frictions and one rolling
+    friction, one check heap, no refinement): the [spheres.heap] section of its file holds the
+    value it chose, the check's heaps and the drop COR at that friction; the table and the
+    figures are written."""
+    import tomllib
+
+    from liggghts_flume.calibration.plans import HeapPlan
+    from liggghts_flume.paths import data_path
+
+    path = tmp_path / "calibrated.toml"
+    shutil.copy(data_path("calibrated.toml"), path)
+    plan = HeapPlan(frictions=(0.2, 0.8), seeds=(1,), sphere_seeds=(1,), rolling_frictions=(0.3,),
+                    verify_seeds=(2,), shapes=("spheres",), n_stones=20, max_refinements=0)
+    res = cal.calibrate_heap(plan, store_root=str(store.root), out_dir=tmp_path / "out",
+                             path=path)
+    sec = tomllib.loads(path.read_text())["spheres"]["heap"]
+    written = {k: v for k, v in res["shapes"]["spheres"].items()
+               if v is not None and not (isinstance(v, float) and math.isnan(v))}
+    assert sec == written
+    assert sec["calibrated"] in ("friction", "rolling_friction")
+    assert sec["seeds"] == [2] and sec["simulated_repose_n"] == 1
+    assert len(sec["sweep"]) >= 1 and sec["sweep_columns"][0] == sec["calibrated"]
+    assert 0.0 < sec["simulated_cor_at_this_friction"] < 1.0
+    assert res["runs"] == 4 and (tmp_path / "out" / "heap_sweep.csv").exists()
+    assert all(Path(f).exists() for f in res["figures"])

@@ -38,7 +38,6 @@ def calibrate_heap(plan: HeapPlan | None = None, *, store_root: Path | str = "ru
     """
     plan, out_dir, t0 = begin(plan or HeapPlan, path, out_dir)
     store_root = str(store_root)
-    target = plan.target_deg
     base = {}
     for s in plan.shapes:
         c = calibrated_contact(s, path, parts=("drop",))
@@ -56,7 +55,39 @@ def calibrate_heap(plan: HeapPlan | None = None, *, store_root: Path | str = "ru
         frames.append(pd.DataFrame(rows))
         return pd.concat(frames, ignore_index=True)
 
-    # 1. both sweeps for both shapes, in one batch
+    table = run(*_sweep_tests(plan, base))
+    choice = {s: _choose(table, s, plan) for s in plan.shapes}
+    table, checks = _check(plan, base, choice, run, table)
+    drop_rows = _drop_at_final_friction(plan, path, table, checks, store_root, workers)
+    table.drop(columns=["cached"]).to_csv(out_dir / "heap_sweep.csv", index=False)
+
+    today = date.today().isoformat()
+    version = liggghts_version()
+    data = dict(read_calibrated(path))
+    results = {}
+    for s, ch in checks.items():
+        rows = table[(table["shape"] == s) & (table["stage"] == ch["stage"])]
+        sec = _heap_section(plan, rows, table[table["shape"] == s], choice[s], version, today)
+        if s in drop_rows:
+            sec["simulated_cor_at_this_friction"] = drop_rows[s]["cor"]
+            sec["simulated_cor_at_this_friction_sd"] = drop_rows[s]["cor_sd"]
+        data.setdefault(s, {})["heap"] = sec
+        results[s] = sec
+    wall = time.monotonic() - t0
+    data["targets"] = {**data.get("targets", {}), **targets(None, TABLE_5)}
+    data["meta"] = {**data.get("meta", {}), **meta(version), "heap_date": today,
+                    "heap_wallclock_s": round(wall, 1), "heap_runs": int(len(table)),
+                    "heap_runs_computed": int((~table["cached"]).sum())}
+    toml_path = write_calibrated(data, path)
+    figures = _heap_figures(plan, table, results, out_dir)
+    return {"shapes": results, "wallclock_s": wall, "runs": int(len(table)),
+            "computed": int((~table["cached"]).sum()), "toml": str(toml_path),
+            "figures": figures, "table": str(out_dir / "heap_sweep.csv"),
+            "drop_at_final_friction": {s: r["cor"] for s, r in drop_rows.items()}}
+
+
+def _sweep_tests(plan: HeapPlan, base: dict) -> tuple[list, str, list]:
+    """Step 1: both sweeps for every shape, in one batch: (tests, description, stages)."""
     tests, stages = [], []
     for s in plan.shapes:
         seeds = plan.seeds if s == "clumps" else plan.sphere_seeds
@@ -69,47 +100,52 @@ def calibrate_heap(plan: HeapPlan | None = None, *, store_root: Path | str = "ru
                 tests.append(base[s].replace(friction=plan.rolling_at_friction,
                                              rolling_friction=r, seed=sd))
                 stages.append("rolling sweep")
-    table = run(tests, "heap sweeps", stages)
+    return tests, "heap sweeps", stages
 
-    def means(shape, stage, var):
-        c = table[(table["shape"] == shape) & (table["stage"] == stage)]
-        g = c.groupby(var)["repose_deg"].agg(["mean", "count"])
-        return [(float(x), float(r["mean"]), float(r["count"])) for x, r in g.iterrows()
-                if r["count"] > 0]                  # a point whose heaps all failed: none
 
-    # 2. what to calibrate: the friction if its sweep brackets the target, else the rolling
-    # friction at the paper's friction; else the closest sweep point (flagged)
-    choice = {}
-    for s in plan.shapes:
-        pts_f = means(s, "friction sweep", "friction")
-        pts_r = means(s, "rolling sweep", "rolling_friction")
+def _means(table: pd.DataFrame, shape: str, stage: str, var: str) -> list[tuple]:
+    """(value, mean angle, heaps) of each point of one sweep; a point whose heaps all failed:
+    none."""
+    c = table[(table["shape"] == shape) & (table["stage"] == stage)]
+    g = c.groupby(var)["repose_deg"].agg(["mean", "count"])
+    return [(float(x), float(r["mean"]), float(r["count"])) for x, r in g.iterrows()
+            if r["count"] > 0]
 
-        def cross(pts):
-            if not pts:
-                return math.nan
-            xs, ys, ws = zip(*pts)
-            return crossing(xs, ys, target, increasing=True, weights=ws)
 
-        x = cross(pts_f)
+def _choose(table: pd.DataFrame, s: str, plan: HeapPlan) -> dict:
+    """Step 2: what to calibrate: the friction if its sweep brackets the target, else the
+    rolling friction at the paper's friction; else the closest sweep point (flagged)."""
+    target = plan.target_deg
+    pts_f = _means(table, s, "friction sweep", "friction")
+    pts_r = _means(table, s, "rolling sweep", "rolling_friction")
+
+    def cross(pts):
+        if not pts:
+            return math.nan
+        xs, ys, ws = zip(*pts)
+        return crossing(xs, ys, target, increasing=True, weights=ws)
+
+    for var, pts in (("friction", pts_f), ("rolling_friction", pts_r)):
+        x = cross(pts)
         if math.isfinite(x):
-            choice[s] = {"var": "friction", "x": x, "points": pts_f, "bracketed": True}
-            continue
-        x = cross(pts_r)
-        if math.isfinite(x):
-            choice[s] = {"var": "rolling_friction", "x": x, "points": pts_r, "bracketed": True}
-            continue
-        best = min(pts_r + pts_f, key=lambda p: abs(p[1] - target))
-        var = "rolling_friction" if best in pts_r else "friction"
-        choice[s] = {"var": var, "x": best[0], "points": pts_r if var != "friction" else pts_f,
-                     "bracketed": False}
+            return {"var": var, "x": x, "points": pts, "bracketed": True}
+    best = min(pts_r + pts_f, key=lambda p: abs(p[1] - target))
+    var = "rolling_friction" if best in pts_r else "friction"
+    return {"var": var, "x": best[0], "points": pts_r if var != "friction" else pts_f,
+            "bracketed": False}
 
-    def test_for(s, var, x):
-        t = base[s]
-        if var == "friction":
-            return t.replace(friction=x)
-        return t.replace(friction=plan.rolling_at_friction, rolling_friction=x)
 
-    # 3. heaps at the chosen values; a secant step where their mean misses the target
+def _test_for(plan: HeapPlan, base: dict, s: str, var: str, x: float) -> HeapTest:
+    t = base[s]
+    if var == "friction":
+        return t.replace(friction=x)
+    return t.replace(friction=plan.rolling_at_friction, rolling_friction=x)
+
+
+def _check(plan: HeapPlan, base: dict, choice: dict, run, table: pd.DataFrame):
+    """Step 3: heaps at the chosen values; a secant step where their mean misses the target.
+    Returns the table with the checks and {shape: the last check's stage, mean, n}."""
+    target = plan.target_deg
     checks, pending = {}, list(plan.shapes)
     for it in range(plan.max_refinements + 1):
         if it > 0:
@@ -133,15 +169,21 @@ def calibrate_heap(plan: HeapPlan | None = None, *, store_root: Path | str = "ru
         tests, stages = [], []
         for s in pending:
             for sd in plan.verify_seeds:
-                tests.append(test_for(s, choice[s]["var"], choice[s]["x"]).replace(seed=sd))
+                tests.append(_test_for(plan, base, s, choice[s]["var"], choice[s]["x"])
+                             .replace(seed=sd))
                 stages.append(stage)
         table = run(tests, f"heap check {it + 1}", stages)
         for s in pending:
             rows = table[(table["shape"] == s) & (table["stage"] == stage)]
             checks[s] = {"stage": stage, "mean": float(rows["repose_deg"].mean()),
                          "n": float(rows["repose_deg"].notna().sum())}
+    return table, checks
 
-    # 4. the drop COR again with the final friction (the drop calibration used Table 6's 0.38)
+
+def _drop_at_final_friction(plan: HeapPlan, path, table: pd.DataFrame, checks: dict,
+                            store_root: str, workers) -> dict:
+    """Step 4: the drop COR again with the final friction (the drop calibration used Table
+    6's 0.38): {shape: the drop's row}."""
     cal = read_calibrated(path)
     drop_jobs = []
     for s in checks:
@@ -156,75 +198,67 @@ def calibrate_heap(plan: HeapPlan | None = None, *, store_root: Path | str = "ru
             base_contact=ContactModel(friction=float(rows["friction"].iloc[0]),
                                       rolling_friction=float(rows["rolling_friction"].iloc[0]),
                                       **model_changes(path)))))
-    drop_rows = {}
-    if drop_jobs:
-        got = run_parallel(drop_point, [(dt, store_root) for _, dt in drop_jobs],
-                           workers=workers, desc="drop at the final friction")
-        drop_rows = {s: r for (s, _), r in zip(drop_jobs, got)}
-    table.drop(columns=["cached"]).to_csv(out_dir / "heap_sweep.csv", index=False)
+    if not drop_jobs:
+        return {}
+    got = run_parallel(drop_point, [(dt, store_root) for _, dt in drop_jobs],
+                       workers=workers, desc="drop at the final friction")
+    return {s: r for (s, _), r in zip(drop_jobs, got)}
 
-    today = date.today().isoformat()
-    version = liggghts_version()
-    data = dict(read_calibrated(path))
-    results = {}
-    for s, ch in checks.items():
-        rows = table[(table["shape"] == s) & (table["stage"] == ch["stage"])]
-        ang = rows["repose_deg"].to_numpy(dtype=float)
-        flank = rows["flank_deg"].to_numpy(dtype=float)
-        c = choice[s]
-        sec = {
-            "friction": float(rows["friction"].iloc[0]),
-            "rolling_friction": float(rows["rolling_friction"].iloc[0]),
-            "calibrated": c["var"],
-            "bracketed": c["bracketed"],
-            "simulated_repose_deg": float(ang.mean()),
-            "simulated_repose_sd_deg": float(ang.std(ddof=1)) if len(ang) > 1 else math.nan,
-            "simulated_repose_sem_deg": float(ang.std(ddof=1) / math.sqrt(len(ang)))
-            if len(ang) > 1 else math.nan,
-            "simulated_repose_n": int(len(ang)),
-            "within_tolerance": bool(abs(ang.mean() - target) <= plan.tolerance_deg),
-            "tolerance_deg": plan.tolerance_deg,
-            "heaps_deg": [round(float(a), 3) for a in ang],
-            "simulated_flank_deg": float(np.nanmean(flank)),
-            "seeds": [int(v) for v in rows["seed"]],
-            "n_stones": int(rows["n_stones"].iloc[0]),
-            "paper_friction": PAPER_FRICTION,
-            "restitution": float(rows["restitution_input"].iloc[0]),
-            "timestep_safety": plan.timestep_safety,
-            "sweep": [[float(v) for v in p] for p in sorted(c["points"])],
-            "sweep_columns": [c["var"], "mean_repose_deg", "heaps"],
-            "all_at_rest": bool(rows["at_rest"].all()),
-            "failed_heaps": int(rows["failed"].notna().sum()) if "failed" in rows else 0,
-            "failed_sweep_heaps": int(table.loc[table["shape"] == s, "failed"].notna().sum())
-            if "failed" in table else 0,
-            "max_creep_m": float(rows["creep_m"].max()),
-            "method": "postproc/repose.py: line from the heap's top to its toe on the ring "
-                      "envelope of the ray-cast surface about the hopper's inner corner, 0-90 deg",
-            "run_dirs": [rel(p) for p in rows["run_dir"] if p],
-            "liggghts_version": version, "date": today,
-        }
-        if c["var"] == "rolling_friction":
-            sec["note"] = (f"friction alone (swept {min(plan.frictions):g}-"
-                           f"{max(plan.frictions):g}, no rolling friction) does not raise the "
-                           f"heap to {target:g} deg: the rolling friction (epsd2) is calibrated "
-                           f"at the paper's friction {plan.rolling_at_friction:g}")
-        if not c["bracketed"]:
-            sec["note"] = (f"no swept value reaches {target:g} deg: the closest sweep point is "
-                           "used and the calibration misses the target")
-        if s in drop_rows:
-            sec["simulated_cor_at_this_friction"] = drop_rows[s]["cor"]
-            sec["simulated_cor_at_this_friction_sd"] = drop_rows[s]["cor_sd"]
-        data.setdefault(s, {})["heap"] = sec
-        results[s] = sec
-    wall = time.monotonic() - t0
-    data["targets"] = {**data.get("targets", {}), **targets(None, TABLE_5)}
-    data["meta"] = {**data.get("meta", {}), **meta(version), "heap_date": today,
-                    "heap_wallclock_s": round(wall, 1), "heap_runs": int(len(table)),
-                    "heap_runs_computed": int((~table["cached"]).sum())}
-    toml_path = write_calibrated(data, path)
 
+def _heap_section(plan: HeapPlan, rows: pd.DataFrame, shape_rows: pd.DataFrame, c: dict,
+                  version: str, today: str) -> dict:
+    """The ``[shape.heap]`` section of one shape from its final check's heaps (``rows``),
+    all its heaps (``shape_rows``) and what was calibrated (``c``)."""
+    target = plan.target_deg
+    ang = rows["repose_deg"].to_numpy(dtype=float)
+    flank = rows["flank_deg"].to_numpy(dtype=float)
+    sec = {
+        "friction": float(rows["friction"].iloc[0]),
+        "rolling_friction": float(rows["rolling_friction"].iloc[0]),
+        "calibrated": c["var"],
+        "bracketed": c["bracketed"],
+        "simulated_repose_deg": float(ang.mean()),
+        "simulated_repose_sd_deg": float(ang.std(ddof=1)) if len(ang) > 1 else math.nan,
+        "simulated_repose_sem_deg": float(ang.std(ddof=1) / math.sqrt(len(ang)))
+        if len(ang) > 1 else math.nan,
+        "simulated_repose_n": int(len(ang)),
+        "within_tolerance": bool(abs(ang.mean() - target) <= plan.tolerance_deg),
+        "tolerance_deg": plan.tolerance_deg,
+        "heaps_deg": [round(float(a), 3) for a in ang],
+        "simulated_flank_deg": float(np.nanmean(flank)),
+        "seeds": [int(v) for v in rows["seed"]],
+        "n_stones": int(rows["n_stones"].iloc[0]),
+        "paper_friction": PAPER_FRICTION,
+        "restitution": float(rows["restitution_input"].iloc[0]),
+        "timestep_safety": plan.timestep_safety,
+        "sweep": [[float(v) for v in p] for p in sorted(c["points"])],
+        "sweep_columns": [c["var"], "mean_repose_deg", "heaps"],
+        "all_at_rest": bool(rows["at_rest"].all()),
+        "failed_heaps": int(rows["failed"].notna().sum()) if "failed" in rows else 0,
+        "failed_sweep_heaps": int(shape_rows["failed"].notna().sum())
+        if "failed" in shape_rows else 0,
+        "max_creep_m": float(rows["creep_m"].max()),
+        "method": "postproc/repose.py: line from the heap's top to its toe on the ring "
+                  "envelope of the ray-cast surface about the hopper's inner corner, 0-90 deg",
+        "run_dirs": [rel(p) for p in rows["run_dir"] if p],
+        "liggghts_version": version, "date": today,
+    }
+    if c["var"] == "rolling_friction":
+        sec["note"] = (f"friction alone (swept {min(plan.frictions):g}-"
+                       f"{max(plan.frictions):g}, no rolling friction) does not raise the "
+                       f"heap to {target:g} deg: the rolling friction (epsd2) is calibrated "
+                       f"at the paper's friction {plan.rolling_at_friction:g}")
+    if not c["bracketed"]:
+        sec["note"] = (f"no swept value reaches {target:g} deg: the closest sweep point is "
+                       "used and the calibration misses the target")
+    return sec
+
+
+def _heap_figures(plan: HeapPlan, table: pd.DataFrame, results: dict, out_dir: Path) -> list:
+    """The sweep figure (the paper's Fig. 12 analog) and one heap's profile a shape."""
     fig = plot_heap_sweep(table, results, out_dir / "heap_repose_vs_friction.png",
-                          target=(target, TARGET_REPOSE_SD_DEG), paper_friction=PAPER_FRICTION,
+                          target=(plan.target_deg, TARGET_REPOSE_SD_DEG),
+                          paper_friction=PAPER_FRICTION,
                           rolling_at_friction=plan.rolling_at_friction)
     profiles = []
     for s, sec in results.items():
@@ -234,7 +268,4 @@ def calibrate_heap(plan: HeapPlan | None = None, *, store_root: Path | str = "ru
                     if sec["rolling_friction"] else "") + f" (seed {sec['seeds'][0]})")
         profiles.append(str(plot_heap_profile(run_dir, out_dir / f"heap_profile_{s}.png",
                                               title=title)))
-    return {"shapes": results, "wallclock_s": wall, "runs": int(len(table)),
-            "computed": int((~table["cached"]).sum()), "toml": str(toml_path),
-            "figures": [str(fig), *profiles], "table": str(out_dir / "heap_sweep.csv"),
-            "drop_at_final_friction": {s: r["cor"] for s, r in drop_rows.items()}}
+    return [str(fig), *profiles]
