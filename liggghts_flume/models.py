@@ -19,7 +19,8 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from postproc.pad_response import BASE_CAPACITY_PA, WALL_CAPACITY_PA
+from postproc.pad_response import (BASE_CAPACITY_PA, BASE_FRAME, BASE_RATE_HZ, BASE_RESPONSE_S,
+                                   BASE_WINDOW_S, WALL_CAPACITY_PA)
 
 from .constants import MAX_FORCE_RATE_HZ, MAX_RUN_S
 from .contact import SURFACES, ContactModel
@@ -41,10 +42,10 @@ STRING_CONTACT_KEYS = ("stiffness_mapping",)      # a choice, not a number
 class PadSettings:
     """How the tactile pads read a run (postproc.sensor / postproc.pad_response)."""
 
-    frame: str = "integrate"
-    rate_hz: float = 100.0
-    window_s: float = 0.01
-    response_time_s: float = 0.0
+    frame: str = BASE_FRAME
+    rate_hz: float = BASE_RATE_HZ
+    window_s: float = BASE_WINDOW_S
+    response_time_s: float = BASE_RESPONSE_S
     wall_capacity_pa: float = WALL_CAPACITY_PA
     base_capacity_pa: float = BASE_CAPACITY_PA
 

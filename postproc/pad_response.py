@@ -36,6 +36,13 @@ FRAMES = ("integrate", "scan")
 # Wall" section: 345 kPa pads on the wall, 138 kPa on the landing area)
 WALL_CAPACITY_PA = 345e3
 BASE_CAPACITY_PA = 138e3
+# the baseline pad's frames, the one home of these numbers (an assumption: the paper gives
+# neither; large capacitive arrays are read at ~100 frames/s, each frame integrating its
+# period): models.PadSettings, postproc.sensor.TactileSensor and the features' grid read them
+BASE_FRAME = "integrate"
+BASE_RATE_HZ = 100.0
+BASE_WINDOW_S = 0.01
+BASE_RESPONSE_S = 0.0
 
 
 def check_frame(frame: str) -> str:
@@ -78,10 +85,10 @@ def first_order_response(force_bin: np.ndarray, bin_s: float, response_time_s: f
 class PadModel:
     """One pad model: how a frame is formed, at what rate, with what lag and capacity."""
 
-    frame: str = "integrate"
-    rate_hz: float = 100.0
-    window_s: float = 0.01              # integrate only
-    response_time_s: float = 0.0
+    frame: str = BASE_FRAME
+    rate_hz: float = BASE_RATE_HZ
+    window_s: float = BASE_WINDOW_S     # integrate only
+    response_time_s: float = BASE_RESPONSE_S
     capacity_pa: float = WALL_CAPACITY_PA
 
     def __post_init__(self):

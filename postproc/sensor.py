@@ -29,16 +29,17 @@ import numpy as np
 
 from liggghts_flume.errors import FlumeInputError, check_positive
 
-from .pad_response import BASE_CAPACITY_PA, WALL_CAPACITY_PA  # noqa: F401  (the sensor's users)
+from .pad_response import (BASE_CAPACITY_PA, BASE_FRAME, BASE_RATE_HZ,  # noqa: F401
+                           BASE_RESPONSE_S, WALL_CAPACITY_PA)
 
 
 @dataclass(frozen=True)
 class TactileSensor:
     capacity_pa: float = WALL_CAPACITY_PA
-    sampling_rate_hz: float = 100.0       # assumption, see module docstring
+    sampling_rate_hz: float = BASE_RATE_HZ   # assumption, see module docstring
     window_s: float | None = None         # None: one frame period (1 / sampling_rate_hz)
-    frame: str = "integrate"              # or "scan": each frame the value at its time
-    response_time_s: float = 0.0          # first-order lag of the dielectric (0: none)
+    frame: str = BASE_FRAME               # or "scan": each frame the value at its time
+    response_time_s: float = BASE_RESPONSE_S   # first-order lag of the dielectric (0: none)
 
     def __post_init__(self):
         from .pad_response import check_frame

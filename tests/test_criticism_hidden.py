@@ -39,6 +39,7 @@ from liggghts_flume.diagnosis.round2 import criticize
 from liggghts_flume.diagnosis.scenarios import get_scenario
 from liggghts_flume.diagnosis.synthesize import measured_log_sd, synthesize
 from liggghts_flume.diagnosis.diagnose import run_features
+from liggghts_flume.models import PadSettings
 from postproc.pad_response import BASE_CAPACITY_PA, WALL_CAPACITY_PA, PadModel, PadSignal
 from postproc.run import FlumeRunResult
 
@@ -90,12 +91,13 @@ def _synthesized(store, sc, planted, seed, path):
 
 
 def _pad(planted) -> dict:
-    pad = dict(frame="integrate", rate_hz=100.0, window_s=0.01, response_time_s=0.0)
-    if "sensor_scan_rate" in planted:
-        pad.update(frame="scan", rate_hz=planted["sensor_scan_rate"])
-    if "sensor_window" in planted:
-        pad.update(window_s=planted["sensor_window"])
-    return pad
+    """PadModel keywords (but the capacity) of the baseline pad with the planted pad causes,
+    as the catalogue's causes set them."""
+    pads = PadSettings()
+    for name, value in planted.items():
+        pads = get_cause(name).apply_sensor(pads, value)
+    return dict(frame=pads.frame, rate_hz=pads.rate_hz, window_s=pads.window_s,
+                response_time_s=pads.response_time_s)
 
 
 def _effect_in_se(runs, planted) -> float:

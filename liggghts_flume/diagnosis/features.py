@@ -24,18 +24,19 @@ from multiprocessing import get_context
 from pathlib import Path
 
 import pandas as pd
+from postproc.pad_response import (BASE_CAPACITY_PA, BASE_RATE_HZ, BASE_RESPONSE_S,  # noqa: F401
+                                   BASE_WINDOW_S, WALL_CAPACITY_PA)
+
 from ..progress import counter
 
 from ..atomic import writing
 from ..contact import SURFACE_PROPERTIES, SURFACES
 from ..errors import ReadError
 
-# The baseline pad: integrating frames of 10 ms at 100 Hz, no lag, the rated capacities.
-BASE_RATE_HZ = 100.0
-BASE_WINDOW_S = 0.01
-BASE_RESPONSE_S = 0.0
-BASE_CAPACITY_KPA = 345.0
-BASE_TO_WALL_CAPACITY = 138.0 / 345.0          # the paper's landing / wall pad ratings
+# The baseline pad (postproc.pad_response, its one home): integrating frames of 10 ms at
+# 100 Hz, no lag, the rated capacities
+BASE_CAPACITY_KPA = WALL_CAPACITY_PA / 1e3
+BASE_TO_WALL_CAPACITY = BASE_CAPACITY_PA / WALL_CAPACITY_PA   # landing / wall pad ratings
 
 SENSOR_WINDOWS_S = (0.001, 0.002, 0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0)
 SCAN_RATES_HZ = (1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0, 1000.0, 2000.0)
