@@ -73,17 +73,24 @@ def calibrate_heap(plan: HeapPlan | None = None, *, store_root: Path | str = "ru
             sec["simulated_cor_at_this_friction_sd"] = drop_rows[s]["cor_sd"]
         data.setdefault(s, {})["heap"] = sec
         results[s] = sec
-    wall = time.monotonic() - t0
-    data["targets"] = {**data.get("targets", {}), **targets(None, TABLE_5)}
-    data["meta"] = {**data.get("meta", {}), **meta(version), "heap_date": today,
-                    "heap_wallclock_s": round(wall, 1), "heap_runs": int(len(table)),
-                    "heap_runs_computed": int((~table["cached"]).sum())}
-    toml_path = write_calibrated(data, path)
+    toml_path, wall = write_heap_file(data, path, table, version, today, t0)
     figures = _heap_figures(plan, table, results, out_dir)
     return {"shapes": results, "wallclock_s": wall, "runs": int(len(table)),
             "computed": int((~table["cached"]).sum()), "toml": str(toml_path),
             "figures": figures, "table": str(out_dir / "heap_sweep.csv"),
             "drop_at_final_friction": {s: r["cor"] for s, r in drop_rows.items()}}
+
+
+def write_heap_file(data: dict, path, table: pd.DataFrame, version: str, today: str,
+                    t0: float) -> tuple[Path, float]:
+    """Write ``data`` (the file's sections with the new heap ones) with Table 5's targets and
+    the heap calibration's meta; (the file, the calibration's wall-clock seconds)."""
+    wall = time.monotonic() - t0
+    data["targets"] = {**data.get("targets", {}), **targets(None, TABLE_5)}
+    data["meta"] = {**data.get("meta", {}), **meta(version), "heap_date": today,
+                    "heap_wallclock_s": round(wall, 1), "heap_runs": int(len(table)),
+                    "heap_runs_computed": int((~table["cached"]).sum())}
+    return write_calibrated(data, path), wall
 
 
 def _sweep_tests(plan: HeapPlan, base: dict) -> tuple[list, str, list]:

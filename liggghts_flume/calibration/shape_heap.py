@@ -16,20 +16,20 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import time
 from datetime import date
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from ..calibrated import calibrated_contact, read_calibrated, rel, write_calibrated
+from ..calibrated import calibrated_contact, read_calibrated, rel
 from ..errors import NotBracketed
-from ..experiments.heap import TABLE_5, HeapTest
+from ..experiments.heap import HeapTest
 from ..rocks.shapes import shape_dict
 from ..runner import liggghts_version
-from .drop import begin, meta, targets
+from .drop import begin
 from .fits import crossing, monotone, secant
+from .heap import write_heap_file
 from .plans import PAPER_FRICTION, SHAPE_PARAMETERS, ShapeHeapPlan
 from .pool import heap_point, run_parallel
 
@@ -192,12 +192,7 @@ def calibrate_shape_heap(plan: ShapeHeapPlan | None = None, *, store_root: Path 
                        f"paper's friction {plan.friction:g}; the stones' {par} is calibrated")
     data = dict(read_calibrated(path))
     data.setdefault("clumps", {})["heap"] = sec
-    wall = time.monotonic() - t0
-    data["targets"] = {**data.get("targets", {}), **targets(None, TABLE_5)}
-    data["meta"] = {**data.get("meta", {}), **meta(version), "heap_date": today,
-                    "heap_wallclock_s": round(wall, 1), "heap_runs": int(len(table)),
-                    "heap_runs_computed": int((~table["cached"]).sum())}
-    toml_path = write_calibrated(data, path)
+    toml_path, wall = write_heap_file(data, path, table, version, today, t0)
     return {"shapes": {"clumps": sec}, "wallclock_s": wall, "runs": int(len(table)),
             "computed": int((~table["cached"]).sum()), "toml": str(toml_path),
             "checks": checks, "table": str(out_dir / "heap_shape_sweep.csv")}
