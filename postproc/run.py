@@ -195,10 +195,8 @@ class FlumeRunResult:
             return self._default_sensed[pad]   # a report and its summary both ask
         info = self.pads[pad]
         tactile = sensor or TactileSensor(capacity_pa=info.capacity_pa)
-        t = self.forces["t_s"].to_numpy()
-        snap_t, snap = self.cell_snapshots(pad)
-        sensed = tactile.sense(t, self.normal_force(pad), cell_area_m2=info.cell_area_m2,
-                               snapshot_t=snap_t, snapshot_cells=snap)
+        # the same signal the expected peak reads: the snapshots are binned once a pad
+        sensed = tactile.read(self.pad_signal(pad))
         if sensor is None:
             self._default_sensed[pad] = sensed
         return sensed

@@ -83,11 +83,16 @@ class TactileSensor:
             signal = PadSignal(t, f, snapshot_t, snapshot_cells, cell_area_m2)
         else:                                   # no cells: nothing to saturate
             signal = PadSignal(t, f, np.zeros(0), np.zeros((0, 1)), np.ones(1))
+        return self.read(signal, saturation_applied=applied)
+
+    def read(self, signal, saturation_applied: bool = True) -> "SensedForce":
+        """The frames of one phase of a :class:`postproc.pad_response.PadSignal` (a run's
+        pad signal is built once and read by every pad model: ``FlumeRunResult``)."""
         model = self.pad_model()
         bins = signal.phase_bins(model)
         return SensedForce(signal.t[bins], signal.framed(model)[bins],
                            signal.frame_values(model)[bins],
-                           signal.saturated_cells(model, bins), applied, self)
+                           signal.saturated_cells(model, bins), saturation_applied, self)
 
 
 @dataclass(frozen=True)
