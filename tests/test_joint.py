@@ -524,3 +524,54 @@ def test_a_cause_s_power_is_its_largest_effect_on_the_cells_in_standard_errors(t
     assert MIN_VISIBLE_SE == 2.0
     assert unseen({"shape": shape, "sensor_window": window, "rolling_friction": rolling})[-1] \
         == "rolling_friction"
+
+
+def _evaluated(data, causes):
+    """What ``forward_selection`` holds of a model: the model, its grid and its predictions."""
+    m = joint.Model(tuple(causes))
+    pts = m.points(data)
+    return {"model": m, "pts": pts, "pred": m.predict(data, pts)}
+
+
+def test_a_cause_carried_by_one_cell_is_not_kept(tmp_path):
+    """The CI failure of 2026-12-24 (tests/test_criticism_hidden.py, seed 24632): after the
+    planted scan rate, the pad's capacity was kept because it moved one cell (the 60 deg
+    wall at the toe, 2.45 SE above the scan's fit) and its refit let the scan fit the other
+    cells better.  Here the capacity can move one cell only (every other cell has 8 in log of
+    headroom, beyond the grid's 3 kPa) and the measured cells are the baseline but that cell,
+    saturated: left out, nothing tells the capacity from the baseline, so its gain without
+    that cell is 0 and it is not kept, whatever its gain with it.  A window planted in every
+    cell keeps its gain with any one cell left out."""
+    seed = fresh_seed()
+    rng = np.random.default_rng(seed)
+    cells = _cells()
+    t = _truth(rng, len(cells))
+    t["headroom"][:] = 8.0
+    k = int(rng.integers(len(cells)))
+    t["headroom"][k] = 0.3
+    print(f"replay: seed {seed}, the capacity moves cell {k} only")
+    feats, _ = _tables(t, cells, {}, rng)
+    path = tmp_path / "measured.csv"
+    _write_measured([_log_peak(t, i, F.BASE_WINDOW_S, 0.0, 15.0) for i in range(len(cells))],
+                    rng, path)
+    mc, s2, _ = measured_cells(path)
+    data = joint.build(mc, feats, s2_lab=s2)
+    schemes = joint.fold_schemes(data)
+    base = _evaluated(data, ())
+    capacity = joint.drop_one_cell_gains(data, base, _evaluated(data, ["sensor_capacity"]),
+                                         schemes)
+    cell = " ".join(str(data.cells.iloc[k][c]) for c in joint.KEY)
+    for scheme, worst in capacity.items():
+        assert worst["gain"] <= 0.0 and worst["cell"] == cell, (scheme, worst, cell)
+    sel = joint.forward_selection(data, ["sensor_capacity", "sensor_window"], seed=seed)
+    assert sel["selected"] == [], sel["steps"]
+
+    _write_measured([_log_peak(t, i, 0.05, 0.0, 345.0) for i in range(len(cells))], rng, path)
+    mc, s2, _ = measured_cells(path)
+    data = joint.build(mc, feats, s2_lab=s2)
+    window = joint.drop_one_cell_gains(data, _evaluated(data, ()),
+                                       _evaluated(data, ["sensor_window"]), schemes)
+    assert all(w["gain"] > 0.0 for w in window.values()), window
+    sel = joint.forward_selection(data, ["sensor_capacity", "sensor_window"], seed=seed)
+    assert [s["cause"] for s in sel["selected"]] == ["sensor_window"], sel["steps"]
+    assert all(v["gain"] > 0 for v in sel["steps"][0]["gain_without_one_cell"].values())

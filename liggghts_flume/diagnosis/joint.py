@@ -24,7 +24,8 @@ the best single options (``_pair_step``): two causes that mask each other are ke
 the pair's gain excludes 0 and the pair beats each of them alone.  The bootstrap is paired: the cells are resampled within folds
 and both models' held-out residuals are scored on the same resample (the held-out fits are not
 repeated per resample: a refit on a resample of 21 cells with up to three parameters swung
-the gain's interval below 0 for planted effects the full fit recovers).  A
+the gain's interval below 0 for planted effects the full fit recovers).  A kept cause's gain
+must also survive leaving out any one cell, both models refitted (``drop_one_cell_gains``).  A
 candidate whose held-out score is within the bootstrap spread of the winner's is reported as
 a tie.
 """
@@ -403,10 +404,11 @@ class Model:
         return mu, n
 
 
-def chi2_matrix(data: CellData, mu: np.ndarray, n: np.ndarray) -> np.ndarray:
-    """Per point and cell: the squared standardized residual."""
-    r = data.y[None, :] - mu
-    return r * r / data.var(np.maximum(n, 1.0))
+def chi2_matrix(data: CellData, mu: np.ndarray, n: np.ndarray, idx=slice(None)) -> np.ndarray:
+    """Per point and cell: the squared standardized residual (``mu`` and ``n`` hold the
+    columns of the cells ``idx``)."""
+    r = data.y[idx][None, :] - mu
+    return r * r / data.var(np.maximum(n, 1.0), idx)
 
 
 @dataclass
@@ -425,7 +427,7 @@ def fit(data: CellData, model: Model, cells=None, *, pts=None, pred=None) -> Joi
     pts = model.points(data) if pts is None else pts
     mu, n = model.predict(data, pts) if pred is None else pred
     idx = np.arange(data.y.size) if cells is None else np.asarray(cells)
-    c2 = np.nansum(chi2_matrix(data, mu[:, idx], n[:, idx]), axis=1) \
+    c2 = np.nansum(chi2_matrix(data, mu[:, idx], n[:, idx], idx), axis=1) \
         if idx.size else np.zeros(len(pts))
     return summarize(model, pts, c2)
 
@@ -485,7 +487,7 @@ def held_out(data: CellData, model: Model, *, pts=None, pred=None, cells=None, f
     folds = (data.folds if folds is None else np.asarray(folds))[idx]
     res = np.full(idx.size, np.nan)
     fits = []
-    c2cells = chi2_matrix(data, mu[:, idx], n[:, idx])
+    c2cells = chi2_matrix(data, mu[:, idx], n[:, idx], idx)
     for lab in np.unique(folds):
         test, train = np.flatnonzero(folds == lab), np.flatnonzero(folds != lab)
         if train.size == 0 or not np.isfinite(c2cells[:, train]).any():
@@ -550,7 +552,9 @@ def forward_selection(data: CellData, candidates: list[str] | None = None, *,
     p-value below ``ALPHA`` over the options of the step) *and* holds when the cells are
     resampled (the paired cell bootstrap's one-sided ``ALPHA`` bound above 0: the parametric
     null cannot see a model error that is not noise -- a grid's interpolation, a cause that
-    mimics another -- and a gain that rests on a few cells fails here), and each of its new
+    mimics another -- and a gain that rests on a few cells fails here), stays above 0 with
+    any one cell left out (``drop_one_cell_gains``: a cause carried by one cell is that cell's
+    scatter as far as the data can tell), and each of its new
     causes is located (its profile chi^2 at the baseline value at least the chi^2(1) quantile
     of the step's family-wise level, Bonferroni over the options, above the minimum; a search
     not open at both ends).  A pair must also beat each of its members alone under every
@@ -655,6 +659,12 @@ def forward_selection(data: CellData, candidates: list[str] | None = None, *,
             if len(r["option"]) == 2:
                 ok = ok and all(ci[0] > 0.0 for m in r["over_single"].values()
                                 for ci in m.values())
+            # not resting on one cell: only for an option that passes the rest (it costs a
+            # refit per cell and scheme)
+            r["gain_without_one_cell"] = (drop_one_cell_gains(data, current, r["o"], schemes)
+                                          if ok else None)
+            if ok:
+                ok = all(g["gain"] > 0.0 for g in r["gain_without_one_cell"].values())
             r["admissible"] = ok
         adm_single = [r for r in rows if r["admissible"] and len(r["option"]) == 1]
         adm_pair = [r for r in rows if r["admissible"] and len(r["option"]) == 2]
@@ -694,6 +704,7 @@ def forward_selection(data: CellData, candidates: list[str] | None = None, *,
                                    for k, v in o["schemes"].items()},
                 "n_options": n_tests, "interval_level": 1.0 - 2.0 * q / 100.0,
                 "gain_low_one_sided": lead["gain_low_one_sided"],
+                "gain_without_one_cell": lead["gain_without_one_cell"],
                 "chi2_located": chi2_bar,
                 "chi2": o["fit"].chi2_min, "not_located": unlocated,
                 "ties": [" + ".join(r["option"]) for r in rows if r is not lead
@@ -767,6 +778,36 @@ def located(fitres: JointFit, cause: str, baseline=None, chi2_bar: float = CHI2_
 
 N_NULL = 500             # draws of the parametric null of a selection step's gain test: a
                          # p-value's resolution 1/501, its SE at 0.05 about 0.01
+
+
+def drop_one_cell_gains(data: CellData, current: dict, option: dict,
+                        schemes: dict[str, np.ndarray]) -> dict[str, dict]:
+    """Per held-out scheme, the option's smallest held-out gain over the current model when
+    any one cell is left out (both models refitted and judged on the other cells), and that
+    cell: a deletion diagnostic (Belsley, Kuh & Welsch 1980, "Regression diagnostics", ch. 2).
+    A cause whose gain vanishes without one cell rests on that cell: the data cannot tell it
+    from that cell's own scatter or from an error particular to it (the 60 deg toe's wedge
+    is the cell a pad's capacity can move alone: tests/test_criticism_hidden.py, seed 24632)."""
+    out = {}
+    cells = np.arange(data.y.size)
+    for k, folds in schemes.items():
+        worst = (math.inf, None)
+        for i in cells:
+            keep = cells[cells != i]
+            if np.unique(folds[keep]).size < 2:
+                continue                    # the cell was a fold of its own: no held-out score
+            r_cur, _ = held_out(data, current["model"], pts=current["pts"],
+                                pred=current["pred"], cells=keep, folds=folds)
+            r_opt, _ = held_out(data, option["model"], pts=option["pts"],
+                                pred=option["pred"], cells=keep, folds=folds)
+            g = rms(r_cur) - rms(r_opt)
+            if g < worst[0]:
+                worst = (g, i)
+        g, i = worst
+        out[k] = {"gain": float(g),
+                  "cell": None if i is None else " ".join(
+                      str(data.cells.iloc[i][c]) for c in KEY)}
+    return out
 
 
 def _heldout_rms_many(data: CellData, pred, Y: np.ndarray, folds: np.ndarray) -> np.ndarray:

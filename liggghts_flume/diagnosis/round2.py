@@ -416,7 +416,12 @@ def _selection_lines(path: list, steps: list, selected: list) -> list[str]:
                      f"scatter " + ", ".join(f"{k} {v:.4f}" for k, v in pf.items())
                      + f" (needed: below {a:g}), lower bound with the cells resampled "
                      + ", ".join(f"{k} {v:.3f}" for k, v in lo.items())
-                     + f" (needed: above 0, one-sided {1 - a:.0%}), under every scheme; "
+                     + f" (needed: above 0, one-sided {1 - a:.0%}), "
+                     + (("smallest with any one cell left out "
+                         + ", ".join(f"{k} {v['gain']:.3f} (without {v['cell']})"
+                                     for k, v in s["gain_without_one_cell"].items())
+                         + " (needed: above 0), ") if s.get("gain_without_one_cell") else "")
+                     + "under every scheme; "
                      f"intervals at {s['interval_level']:.4f}, located at chi² "
                      f"{s['chi2_located']:.2f}."
                      + (f" Not located: {', '.join(s['not_located'])}." if s.get("not_located")
@@ -434,9 +439,9 @@ def _selection_lines(path: list, steps: list, selected: list) -> list[str]:
                          f"of the two alone (lowest bound of the gain over each alone: {over}).")
     lines += ["", "Selected:" if selected else
               "Selected: nothing (no located option's held-out gain is both beyond what the "
-              "current model's own scatter gives, family-wise, and above 0 with the cells "
-              "resampled, under every held-out scheme, without a better-fitting cause tied "
-              "with it)."]
+              "current model's own scatter gives, family-wise, above 0 with the cells "
+              "resampled and with any one cell left out, under every held-out scheme, "
+              "without a better-fitting cause tied with it)."]
     for s in selected:
         ci = s["ci"]
         lines.append(f"- **{s['cause']}** = {_fmt(s['estimate'])}"
