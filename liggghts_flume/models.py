@@ -276,7 +276,8 @@ def model_toml(name: str, version: int, report: dict, report_path: str, entry_of
         lines.append(f'selected_for = "{own}"')
     lines.append('description = "the calibrated contact with the causes the model criticism '
                  'selected (forward selection, held out by cluster' + (f", the {own}' own "
-                 "selection" if own else "") + ')"')
+                 "selection" if own else "") + (", physical causes only"
+                                               if report.get("physical_only") else "") + ')"')
     if recalibrated:
         lines += ["", "[recalibrated]"] + [f"{k} = {_val(v)}" for k, v in recalibrated.items()]
     lines += ["", "[contact]"] + [f"{k} = {_val(v)}" for k, v in contact.items()]

@@ -194,6 +194,12 @@ CLI = [
     ("campaign-from-runs-seeds", ["campaign", "--from-runs", "{tmp}/r.csv", "--seeds", "2"], 2,
      E + r"--seeds=2 is not allowed: not with --from-runs"),
     ("campaign-model-unknown", ["campaign", "--small", "--model", "nosuch"], 2, E + r"model='nosuch'"),
+    ("campaign-two-models-one-shape", ["campaign", "--small", "--model", "extended-v3-spheres",
+                                       "--model", "extended-v3-spheres"], 2,
+     E + r"--model='extended-v3-spheres, extended-v3-spheres' is not allowed: one model, or two"),
+    ("campaign-two-models-from-runs", ["campaign", "--from-runs", "{tmp}/r.csv", "--model",
+                                       "extended-v3-spheres", "--model", "extended-v3-clumps"], 2,
+     E + r"--model=.* is not allowed: one model with --from-runs"),
     ("campaign-calibration-mistyped", ["campaign", "--small", "--calibration", "{mistyped.toml}"],
      2, E + r".*mistyped.toml: line \d+"),
     # diagnose, synthesize, criticize, calibrate

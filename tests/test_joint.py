@@ -9,6 +9,7 @@ cause when nothing is planted.
 
 import math
 import random
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -533,15 +534,12 @@ def _evaluated(data, causes):
     return {"model": m, "pts": pts, "pred": m.predict(data, pts)}
 
 
-def test_a_cause_carried_by_one_cell_is_not_kept(tmp_path):
-    """The CI failure of 2026-12-24 (tests/test_criticism_hidden.py, seed 24632): after the
-    planted scan rate, the pad's capacity was kept because it moved one cell (the 60 deg
-    wall at the toe, 2.45 SE above the scan's fit) and its refit let the scan fit the other
-    cells better.  Here the capacity can move one cell only (every other cell has 8 in log of
-    headroom, beyond the grid's 3 kPa) and the measured cells are the baseline but that cell,
-    saturated: left out, nothing tells the capacity from the baseline, so its gain without
-    that cell is 0 and it is not kept, whatever its gain with it.  A window planted in every
-    cell keeps its gain with any one cell left out."""
+def test_the_gain_without_one_cell_is_0_for_a_cause_of_one_cell(tmp_path):
+    """``drop_one_cell_gains`` on a cause that can move one cell only (every other cell has
+    8 in log of headroom, beyond the grid's 3 kPa) and measured cells at the baseline but that
+    cell, saturated: with it left out nothing tells the capacity from the baseline, so the
+    smallest gain is 0 or below, and the capacity is not kept.  A window planted in every
+    cell keeps its gain with any one cell left out, and is kept."""
     seed = fresh_seed()
     rng = np.random.default_rng(seed)
     cells = _cells()
@@ -560,9 +558,8 @@ def test_a_cause_carried_by_one_cell_is_not_kept(tmp_path):
     base = _evaluated(data, ())
     capacity = joint.drop_one_cell_gains(data, base, _evaluated(data, ["sensor_capacity"]),
                                          schemes)
-    cell = " ".join(str(data.cells.iloc[k][c]) for c in joint.KEY)
     for scheme, worst in capacity.items():
-        assert worst["gain"] <= 0.0 and worst["cell"] == cell, (scheme, worst, cell)
+        assert worst["gain"] <= joint.GAIN_RESOLUTION, (scheme, worst)
     sel = joint.forward_selection(data, ["sensor_capacity", "sensor_window"], seed=seed)
     assert sel["selected"] == [], sel["steps"]
 
@@ -571,7 +568,39 @@ def test_a_cause_carried_by_one_cell_is_not_kept(tmp_path):
     data = joint.build(mc, feats, s2_lab=s2)
     window = joint.drop_one_cell_gains(data, _evaluated(data, ()),
                                        _evaluated(data, ["sensor_window"]), schemes)
-    assert all(w["gain"] > 0.0 for w in window.values()), window
+    assert all(w["gain"] > joint.GAIN_RESOLUTION for w in window.values()), window
     sel = joint.forward_selection(data, ["sensor_capacity", "sensor_window"], seed=seed)
     assert [s["cause"] for s in sel["selected"]] == ["sensor_window"], sel["steps"]
-    assert all(v["gain"] > 0 for v in sel["steps"][0]["gain_without_one_cell"].values())
+    assert all(v["gain"] > joint.GAIN_RESOLUTION
+               for v in sel["steps"][0]["gain_without_one_cell"].values())
+
+
+REPLAY_24632 = Path(__file__).parent / "data" / "criticism-seed24632"
+
+
+def test_a_cause_carried_by_one_cell_is_not_kept(tmp_path):
+    """The CI failure of 2026-12-24 (tests/test_criticism_hidden.py, seed 24632), from its
+    LIGGGHTS features (the small scenario's 18 baseline runs) and synthetic cells (a 19 Hz
+    scan planted, 2.39 SE): the scan rate is kept; after it the pad's capacity passed every
+    test then asked (p 0.012 / 0.002, cell-resampled bounds +0.010 / +0.040) on one cell: the
+    60 deg wall at the toe, 2.45 SE above the scan's fit, which only a higher capacity moves,
+    and its refit let the scan fit the other cells better.  Without that cell the capacity's
+    held-out gain is below 0, so it is not kept and the selection stops at the scan."""
+    from liggghts_flume.diagnosis.round2 import criticize
+
+    feats = pd.read_csv(REPLAY_24632 / "features.csv.gz")
+    rep = criticize(feats, tmp_path / "report", measured_path=REPLAY_24632 / "measured.csv",
+                    fold_by="offset_m", figures=False,
+                    candidates=["sensor_window", "sensor_scan_rate", "sensor_response_time",
+                                "sensor_capacity"])
+    assert [s["cause"] for s in rep["selected"]] == ["sensor_scan_rate"], rep["steps"]
+    step2 = rep["steps"][1]
+    cap = next(o for o in step2["others"] if o["cause"] == "sensor_capacity")
+    assert not cap["admissible"]
+    # what holds it back is the cell left out, not the tests before it
+    assert all(p < joint.ALPHA for p in cap["p_family_by_scheme"].values()), cap
+    assert all(v > 0 for v in cap["gain_low_one_sided"].values()), cap
+    worst = cap["gain_without_one_cell"]
+    assert min(w["gain"] for w in worst.values()) <= joint.GAIN_RESOLUTION, worst
+    assert "C1 60.0 0.0 wall" in {w["cell"] for w in worst.values()
+                                  if w["gain"] <= joint.GAIN_RESOLUTION}, worst

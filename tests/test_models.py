@@ -199,3 +199,47 @@ def test_adopt_shape_writes_that_shapes_own_selection_for_that_shape_only(tmp_pa
     assert cli.main(["adopt", "--report", str(rp), "--shape", "spheres", "--name", "s-v1",
                      "--out", str(out2)]) == 0
     assert load_model(out2).selected_for == "spheres" and load_model(out2).contact
+
+
+def test_adopt_physical_writes_the_selection_among_physical_causes(tmp_path, capsys):
+    """issue 27: the spheres' full selection is an implausible pad (refused); ``flume adopt
+    --physical`` writes the selection among physical causes instead, per shape with
+    ``--shape``, and a campaign takes one such model a shape."""
+    import json
+
+    from liggghts_flume import cli
+    from liggghts_flume.cli.campaign import models_by_shape
+
+    phys = {"selected": [{"cause": "runout_friction", "estimate": 1.027, "ci": [0.99, 1.12],
+                          "search": "closed"}], "path": []}
+    report = dict(REPORT, selection_shape="spheres", physical_selection=phys,
+                  selection_by_shape={"clumps": {
+                      "selected": [{"cause": "contact_law", "estimate": "hertz",
+                                    "search": "categorical"}], "path": [],
+                      "physical_selection": {"selected": [
+                          {"cause": "contact_law", "estimate": "hertz",
+                           "search": "categorical"}], "path": []}}})
+    rp = tmp_path / "report.json"
+    rp.write_text(json.dumps(report))
+    sph, clu = tmp_path / "s.toml", tmp_path / "c.toml"
+    assert cli.main(["adopt", "--report", str(rp), "--physical", "--shape", "spheres",
+                     "--name", "s-v3", "--out", str(sph)]) == 0
+    assert cli.main(["adopt", "--report", str(rp), "--physical", "--shape", "clumps",
+                     "--name", "c-v3", "--out", str(clu)]) == 0
+    s, c = load_model(sph), load_model(clu)
+    assert s.contact["runout_friction"] == pytest.approx(1.027) and s.pad == PadSettings()
+    assert s.selected_for == "spheres" and "physical causes only" in sph.read_text()
+    assert c.recalibrated == {"contact_law": "hertz"} and c.selected_for == "clumps"
+    by_shape = models_by_shape([str(sph), str(clu)])
+    assert by_shape["spheres"].name == "s-v3" and by_shape["clumps"].name == "c-v3"
+    assert apply_model(by_shape["spheres"], Scenario(shape="spheres")).contact_model \
+        .runout_friction == pytest.approx(1.027)
+    with pytest.raises(FlumeInputError, match="each a shape's own selection"):
+        models_by_shape([str(sph), str(sph)])
+    with pytest.raises(FlumeInputError, match="each a shape's own selection"):
+        models_by_shape([str(sph), "baseline"])
+    # a report without a physical selection is refused by name
+    rp.write_text(json.dumps(dict(REPORT)))
+    assert cli.main(["adopt", "--report", str(rp), "--physical", "--name", "x-v1",
+                     "--out", str(tmp_path / "x.toml")]) == 2
+    assert "--physical=" in capsys.readouterr().err

@@ -22,6 +22,10 @@ def add_parser(sub) -> None:
                    help="adopt this shape's own selection (report selection_by_shape) as a "
                         "model for that shape only (default: the report's main selection, "
                         "for every shape)")
+    p.add_argument("--physical", action="store_true",
+                   help="adopt the selection among physical causes only (report "
+                        "physical_selection: contact, surfaces, shape; the pad at its baseline), "
+                        "the path to take where the full selection's pad is implausible")
     p.add_argument("--allow-implausible", action="store_true",
                    help="adopt even where an estimate lies outside its cause's plausible range "
                         "(declared with the cause, diagnosis/causes/): the fit absorbing another error")
@@ -40,6 +44,8 @@ def cmd_adopt(a) -> int:
         raise ReadError(f"{path}: not JSON ({exc})") from None
     if a.shape is not None:
         report = _shape_selection(report, a.shape, path)
+    if a.physical:
+        report = _physical_selection(report, path)
     if not report.get("selected"):
         raise FlumeInputError("report", str(path), "a report that selected at least one cause")
     from ..diagnosis.causes import model_entry
@@ -87,7 +93,19 @@ def _shape_selection(report: dict, shape: str, path: Path) -> dict:
                               f"({', '.join(have)}; {path})")
     own = by_shape[shape]
     return dict(report, selected=own.get("selected") or [],
-                selection_path=own.get("path") or [], selected_for=shape)
+                selection_path=own.get("path") or [], selected_for=shape,
+                physical_selection=own.get("physical_selection"))
+
+
+def _physical_selection(report: dict, path: Path) -> dict:
+    """The report with its selection among physical causes only as its selection (of the
+    shape ``_shape_selection`` chose, if any)."""
+    phys = report.get("physical_selection")
+    if not phys:
+        raise FlumeInputError("--physical", str(path), "a report with a selection among "
+                              "physical causes (flume criticize writes physical_selection)")
+    return dict(report, selected=phys.get("selected") or [], selection_path=phys.get("path") or [],
+                physical_only=True)
 
 
 def _version_of(name: str) -> int:

@@ -28,8 +28,10 @@ def add_parser(sub) -> None:
     p.add_argument("--out", default="results/campaign", help="results directory")
     p.add_argument("--store", default="runs", help="run store (shared with the Dask workers)")
     p.add_argument("--no-figures", action="store_true", help="tables only")
-    p.add_argument("--model", default="baseline",
-                   help="baseline or an adopted model (inputs/models/NAME.toml or a file)")
+    p.add_argument("--model", action="append", default=None,
+                   help="baseline or an adopted model (inputs/models/NAME.toml or a file); "
+                        "twice for one model a shape, each a shape's own selection (flume "
+                        "adopt --shape): --model extended-v3-spheres --model extended-v3-clumps")
     p.add_argument("--export", action="store_true",
                    help="write each finished run's ParaView time series (RUN_DIR/paraview)")
     p.add_argument("--from-runs", default=None,
@@ -54,11 +56,14 @@ def cmd_campaign(a) -> int:
         raise FlumeInputError("--workers", a.workers, "not with --scheduler (the cluster has its own)")
     if a.scheduler:
         check_scheduler(a.scheduler, name="--scheduler")
-    from ..models import load_model
     from ..recalibrated_scenarios import apply_model
 
-    model = load_model(a.model)
+    by_shape = models_by_shape(a.model or ["baseline"])
+    model = by_shape["spheres"] if by_shape["spheres"] is by_shape["clumps"] else None
     if a.from_runs:
+        if model is None:
+            raise FlumeInputError("--model", ", ".join(a.model), "one model with --from-runs "
+                                  "(its pads read every run)")
         # the runs exist: options that choose or make runs do nothing here
         for flag, used in (("--contact", a.contact != "calibrated"),
                            ("--calibration", a.calibration is not None),
@@ -86,18 +91,15 @@ def cmd_campaign(a) -> int:
                                                                              base=base)
     if a.calibration is not None:
         scenarios = [s.replace(contact=contact_for(a, s.shape)) for s in scenarios]
-    scenarios = [apply_model(model, s) for s in scenarios]
+    scenarios = [apply_model(by_shape[s.shape], s) for s in scenarios]
+    model = by_shape["spheres"]                  # the pads (one for both shapes) and report
     executor = DaskExecutor(a.scheduler) if a.scheduler else LocalPool(a.workers)
     name = "small" if a.small else "paper"
     print(f"campaign ({name} grid): {len(scenarios)} runs on {executor!r}; contact: "
           f"{sorted({s.contact_model.source for s in scenarios})}; store {a.store}, results {a.out}")
     failed = None
     try:
-        extra = {"model": model.label(), "model_source": model.source,
-                 "pad_model": model.pad.describe(), "model_contact": model.contact}
-        if model.recalibrated:
-            extra["model_recalibrated"] = model.recalibrated
-        extra.update(_heldout_metrics(model))
+        extra = _model_metrics(by_shape)
         result = run_campaign(scenarios, out=a.out, store=RunStore(a.store, verify=a.verify),
                               executor=executor,
                               grid_name=name, pad=model.pad, extra_metrics=extra)
@@ -187,6 +189,51 @@ def _campaign_base(path: str, table6: bool):
                               "--calibration or --model)")
     # None: each shape of the grid takes its own default (scenario.default_contact)
     return s.replace(contact=ContactModel() if table6 else None)
+
+
+def models_by_shape(names: list[str]) -> dict:
+    """shape -> FlumeModel from ``--model`` values: one model for both shapes, or one a shape
+    where each is that shape's own selection (``selected_for``); both read with one pad."""
+    from ..models import load_model
+
+    models = [load_model(n) for n in names]
+    if len(models) == 1:
+        return {"spheres": models[0], "clumps": models[0]}
+    out = {}
+    for name, m in zip(names, models):
+        shape = m.selected_for
+        if len(models) > 2 or shape is None or shape in out:
+            raise FlumeInputError("--model", ", ".join(names),
+                                  "one model, or two that are each a shape's own selection "
+                                  "(one for the spheres, one for the clumps: flume adopt "
+                                  "--shape)")
+        out[shape] = m
+    if out["spheres"].pad != out["clumps"].pad:
+        raise FlumeInputError("--model", ", ".join(names),
+                              "two models with the same pad (a campaign's tables read every "
+                              f"run with one): {out['spheres'].pad.describe()} against "
+                              f"{out['clumps'].pad.describe()}")
+    return out
+
+
+def _model_metrics(by_shape: dict) -> dict:
+    """The metrics.json entries naming the model(s) a campaign ran under."""
+    models = [by_shape["spheres"]] + ([] if by_shape["clumps"] is by_shape["spheres"]
+                                      else [by_shape["clumps"]])
+    first = models[0]
+    extra = {"model": " + ".join(m.label() for m in models),
+             "model_source": " + ".join(m.source for m in models),
+             "pad_model": first.pad.describe()}
+    if len(models) == 1:
+        extra["model_contact"] = first.contact
+        if first.recalibrated:
+            extra["model_recalibrated"] = first.recalibrated
+    else:
+        extra["model_by_shape"] = {s: {"model": m.label(), "source": m.source,
+                                       "contact": m.contact, "recalibrated": m.recalibrated}
+                                   for s, m in by_shape.items()}
+    extra.update(_heldout_metrics(first))
+    return extra
 
 
 def _heldout_metrics(model) -> dict:

@@ -534,6 +534,9 @@ def _bootstrap_indices(folds: np.ndarray, n_boot: int, seed: int) -> list[np.nda
 
 
 ALPHA = 0.05             # family-wise error of a selection step (see forward_selection)
+# a held-out gain (log-RMSE) no larger than this is none: two models that predict the held-out
+# cells alike differ by rounding in their interpolated grids (5e-17 measured)
+GAIN_RESOLUTION = 1e-9
 PAIR_PARTNERS = 2        # pairs at every step: each of the best singles with every other option
 
 
@@ -664,7 +667,8 @@ def forward_selection(data: CellData, candidates: list[str] | None = None, *,
             r["gain_without_one_cell"] = (drop_one_cell_gains(data, current, r["o"], schemes)
                                           if ok else None)
             if ok:
-                ok = all(g["gain"] > 0.0 for g in r["gain_without_one_cell"].values())
+                ok = all(g["gain"] > GAIN_RESOLUTION
+                         for g in r["gain_without_one_cell"].values())
             r["admissible"] = ok
         adm_single = [r for r in rows if r["admissible"] and len(r["option"]) == 1]
         adm_pair = [r for r in rows if r["admissible"] and len(r["option"]) == 2]
@@ -722,6 +726,7 @@ def forward_selection(data: CellData, candidates: list[str] | None = None, *,
                             "gain_ci_low_by_scheme": {k: ci[0] for k, ci in r["gain_ci"].items()},
                             "p_family_by_scheme": r["p"],
                             "gain_low_one_sided": r["gain_low_one_sided"],
+                            "gain_without_one_cell": r["gain_without_one_cell"],
                             "located": r["located"], "admissible": r["admissible"]}
                            for r in sorted(rows, key=lambda r: r["o"]["heldout"])],
                 "kept": best is not None}
