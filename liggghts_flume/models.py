@@ -286,10 +286,16 @@ def model_toml(name: str, version: int, report: dict, report_path: str, entry_of
     lines += ["", "[provenance]", f'report = "{report_path}"',
               f'data = "{report.get("measured", "")}"',
               f'held_out = "{report.get("held_out", "")}"']
+    if report.get("physical_only"):
+        lines.append('selection = "physical causes only"')
     path = report.get("selection_path", [])
     if path:
         lines.append(f"baseline_heldout_log_rmse = {_num(path[0]['heldout_log_rmse'])}")
         lines.append(f"selected_heldout_log_rmse = {_num(path[-1]['heldout_log_rmse'])}")
+        by = path[-1].get("heldout_by_scheme") or {}
+        if by:
+            lines.append("selected_heldout_by_scheme = { "
+                         + ", ".join(f"{k} = {_num(v)}" for k, v in by.items()) + " }")
     for s in report["selected"]:
         ci = s.get("ci") or []
         lines.append(f'{s["cause"]} = {{ estimate = {_val(s["estimate"])}, '

@@ -232,14 +232,33 @@ def _model_metrics(by_shape: dict) -> dict:
         extra["model_by_shape"] = {s: {"model": m.label(), "source": m.source,
                                        "contact": m.contact, "recalibrated": m.recalibrated}
                                    for s, m in by_shape.items()}
-    extra.update(_heldout_metrics(first))
+    heldout: dict = {}
+    for shape, m in by_shape.items():
+        h = _heldout_metrics(m).get("heldout", {})
+        if shape in h:
+            heldout[shape] = h[shape]
+    if heldout:
+        extra["heldout"] = heldout
     return extra
 
 
 def _heldout_metrics(model) -> dict:
     """An adopted model's held-out figures, from the criticism that chose it (parameters
-    fitted on one cluster, judged on the other): copied from its report, per shape."""
-    report = model.provenance.get("report")
+    fitted on one fold's cells, judged on the other's): a shape's own or a physical-only
+    selection from the model file's provenance (the figures of its selection path), the
+    main selection's from its report, per shape."""
+    prov = model.provenance
+    if model.selected_for or prov.get("selection"):
+        causes = [k for k, v in prov.items() if isinstance(v, dict) and "estimate" in v]
+        block = {"causes": causes,
+                 "estimate": {c: prov[c]["estimate"] for c in causes},
+                 "selection": prov.get("selection", "the criticism's selection"),
+                 "baseline_heldout_log_rmse": prov.get("baseline_heldout_log_rmse"),
+                 "heldout_log_rmse": prov.get("selected_heldout_log_rmse"),
+                 "heldout_log_rmse_by_scheme": prov.get("selected_heldout_by_scheme")}
+        shapes = [model.selected_for] if model.selected_for else ["spheres", "clumps"]
+        return {"heldout": {s: block for s in shapes}}
+    report = prov.get("report")
     if not report or not Path(report).exists():
         return {}
     from ..diagnosis.round2 import heldout_by_shape
