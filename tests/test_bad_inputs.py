@@ -199,7 +199,7 @@ CLI = [
      E + r"--model='extended-v3-spheres, extended-v3-spheres' is not allowed: one model, or two"),
     ("campaign-two-models-from-runs", ["campaign", "--from-runs", "{tmp}/r.csv", "--model",
                                        "extended-v3-spheres", "--model", "extended-v3-clumps"], 2,
-     E + r"--model=.* is not allowed: one model with --from-runs"),
+     E + r"--model=.* is not allowed: one model for both shapes with --from-runs"),
     ("campaign-calibration-mistyped", ["campaign", "--small", "--calibration", "{mistyped.toml}"],
      2, E + r".*mistyped.toml: line \d+"),
     # diagnose, synthesize, criticize, calibrate

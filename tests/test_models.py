@@ -230,6 +230,8 @@ def test_adopt_physical_writes_the_selection_among_physical_causes(tmp_path, cap
     assert s.contact["runout_friction"] == pytest.approx(1.027) and s.pad == PadSettings()
     assert s.selected_for == "spheres" and "physical causes only" in sph.read_text()
     assert c.recalibrated == {"contact_law": "hertz"} and c.selected_for == "clumps"
+    assert set(models_by_shape([str(sph)])) == {"spheres"}    # that shape's half of the grid
+    assert set(models_by_shape(["baseline"])) == {"spheres", "clumps"}
     by_shape = models_by_shape([str(sph), str(clu)])
     assert by_shape["spheres"].name == "s-v3" and by_shape["clumps"].name == "c-v3"
     assert apply_model(by_shape["spheres"], Scenario(shape="spheres")).contact_model \

@@ -30,8 +30,9 @@ def add_parser(sub) -> None:
     p.add_argument("--no-figures", action="store_true", help="tables only")
     p.add_argument("--model", action="append", default=None,
                    help="baseline or an adopted model (inputs/models/NAME.toml or a file); "
-                        "twice for one model a shape, each a shape's own selection (flume "
-                        "adopt --shape): --model extended-v3-spheres --model extended-v3-clumps")
+                        "a shape's own selection (flume adopt --shape) runs that shape's half "
+                        "of the grid; twice for one model a shape: --model extended-v3-spheres "
+                        "--model extended-v3-clumps")
     p.add_argument("--export", action="store_true",
                    help="write each finished run's ParaView time series (RUN_DIR/paraview)")
     p.add_argument("--from-runs", default=None,
@@ -59,11 +60,12 @@ def cmd_campaign(a) -> int:
     from ..recalibrated_scenarios import apply_model
 
     by_shape = models_by_shape(a.model or ["baseline"])
-    model = by_shape["spheres"] if by_shape["spheres"] is by_shape["clumps"] else None
+    distinct = _distinct(by_shape)
+    model = distinct[0] if len(distinct) == 1 and len(by_shape) == 2 else None
     if a.from_runs:
         if model is None:
-            raise FlumeInputError("--model", ", ".join(a.model), "one model with --from-runs "
-                                  "(its pads read every run)")
+            raise FlumeInputError("--model", ", ".join(a.model), "one model for both shapes "
+                                  "with --from-runs (its pads read every run)")
         # the runs exist: options that choose or make runs do nothing here
         for flag, used in (("--contact", a.contact != "calibrated"),
                            ("--calibration", a.calibration is not None),
@@ -91,8 +93,9 @@ def cmd_campaign(a) -> int:
                                                                              base=base)
     if a.calibration is not None:
         scenarios = [s.replace(contact=contact_for(a, s.shape)) for s in scenarios]
-    scenarios = [apply_model(by_shape[s.shape], s) for s in scenarios]
-    model = by_shape["spheres"]                  # the pads (one for both shapes) and report
+    # a model of one shape's own selection runs that shape's half of the grid
+    scenarios = [apply_model(by_shape[s.shape], s) for s in scenarios if s.shape in by_shape]
+    model = _distinct(by_shape)[0]               # the pads (one for both shapes) and report
     executor = DaskExecutor(a.scheduler) if a.scheduler else LocalPool(a.workers)
     name = "small" if a.small else "paper"
     print(f"campaign ({name} grid): {len(scenarios)} runs on {executor!r}; contact: "
@@ -198,7 +201,8 @@ def models_by_shape(names: list[str]) -> dict:
 
     models = [load_model(n) for n in names]
     if len(models) == 1:
-        return {"spheres": models[0], "clumps": models[0]}
+        m = models[0]
+        return {m.selected_for: m} if m.selected_for else {"spheres": m, "clumps": m}
     out = {}
     for name, m in zip(names, models):
         shape = m.selected_for
@@ -208,6 +212,9 @@ def models_by_shape(names: list[str]) -> dict:
                                   "(one for the spheres, one for the clumps: flume adopt "
                                   "--shape)")
         out[shape] = m
+    if len(out) != 2:
+        raise FlumeInputError("--model", ", ".join(names), "two models for two shapes (one "
+                              "for the spheres, one for the clumps)")
     if out["spheres"].pad != out["clumps"].pad:
         raise FlumeInputError("--model", ", ".join(names),
                               "two models with the same pad (a campaign's tables read every "
@@ -216,10 +223,18 @@ def models_by_shape(names: list[str]) -> dict:
     return out
 
 
+def _distinct(by_shape: dict) -> list:
+    """The models of ``by_shape``, each once (a model for both shapes is one)."""
+    out = []
+    for m in by_shape.values():
+        if not any(m is o for o in out):
+            out.append(m)
+    return out
+
+
 def _model_metrics(by_shape: dict) -> dict:
     """The metrics.json entries naming the model(s) a campaign ran under."""
-    models = [by_shape["spheres"]] + ([] if by_shape["clumps"] is by_shape["spheres"]
-                                      else [by_shape["clumps"]])
+    models = _distinct(by_shape)
     first = models[0]
     extra = {"model": " + ".join(m.label() for m in models),
              "model_source": " + ".join(m.source for m in models),
@@ -228,6 +243,8 @@ def _model_metrics(by_shape: dict) -> dict:
         extra["model_contact"] = first.contact
         if first.recalibrated:
             extra["model_recalibrated"] = first.recalibrated
+        if len(by_shape) == 1:
+            extra["shapes"] = list(by_shape)
     else:
         extra["model_by_shape"] = {s: {"model": m.label(), "source": m.source,
                                        "contact": m.contact, "recalibrated": m.recalibrated}
