@@ -534,12 +534,12 @@ def _evaluated(data, causes):
     return {"model": m, "pts": pts, "pred": m.predict(data, pts)}
 
 
-def test_the_gain_without_one_cell_is_0_for_a_cause_of_one_cell(tmp_path):
-    """``drop_one_cell_gains`` on a cause that can move one cell only (every other cell has
-    8 in log of headroom, beyond the grid's 3 kPa) and measured cells at the baseline but that
-    cell, saturated: with it left out nothing tells the capacity from the baseline, so the
-    smallest gain is 0 or below, and the capacity is not kept.  A window planted in every
-    cell keeps its gain with any one cell left out, and is kept."""
+def test_a_cause_only_one_cell_locates_is_not_located_without_it(tmp_path):
+    """``located_without_one_cell`` on a cause that can move one cell only (every other cell
+    has 8 in log of headroom, beyond the grid's 3 kPa) and measured cells at the baseline but
+    that cell, saturated: located with every cell, not without that one (named), so the
+    capacity is not kept.  A window planted in every cell stays located with any one cell
+    left out, and is kept."""
     seed = fresh_seed()
     rng = np.random.default_rng(seed)
     cells = _cells()
@@ -554,25 +554,25 @@ def test_the_gain_without_one_cell_is_0_for_a_cause_of_one_cell(tmp_path):
                     rng, path)
     mc, s2, _ = measured_cells(path)
     data = joint.build(mc, feats, s2_lab=s2)
-    schemes = joint.fold_schemes(data)
-    base = _evaluated(data, ())
-    capacity = joint.drop_one_cell_gains(data, base, _evaluated(data, ["sensor_capacity"]),
-                                         schemes)
-    for scheme, worst in capacity.items():
-        assert worst["gain"] <= joint.GAIN_RESOLUTION, (scheme, worst)
+    cap = _evaluated(data, ["sensor_capacity"])
+    base = joint.baseline_x(data, "sensor_capacity")
+    assert joint.located(joint.fit(data, cap["model"], pts=cap["pts"], pred=cap["pred"]),
+                         "sensor_capacity", base)
+    w = joint.located_without_one_cell(data, cap, ("sensor_capacity",), "spheres", joint.CHI2_95)
+    cell = " ".join(str(data.cells.iloc[k][c]) for c in joint.KEY)
+    assert not w["located"] and w["cell"] == cell and w["margin"] < 0, (w, cell)
     sel = joint.forward_selection(data, ["sensor_capacity", "sensor_window"], seed=seed)
     assert sel["selected"] == [], sel["steps"]
 
     _write_measured([_log_peak(t, i, 0.05, 0.0, 345.0) for i in range(len(cells))], rng, path)
     mc, s2, _ = measured_cells(path)
     data = joint.build(mc, feats, s2_lab=s2)
-    window = joint.drop_one_cell_gains(data, _evaluated(data, ()),
-                                       _evaluated(data, ["sensor_window"]), schemes)
-    assert all(w["gain"] > joint.GAIN_RESOLUTION for w in window.values()), window
+    w = joint.located_without_one_cell(data, _evaluated(data, ["sensor_window"]),
+                                       ("sensor_window",), "spheres", joint.CHI2_95)
+    assert w["located"] and w["margin"] > 0, w
     sel = joint.forward_selection(data, ["sensor_capacity", "sensor_window"], seed=seed)
     assert [s["cause"] for s in sel["selected"]] == ["sensor_window"], sel["steps"]
-    assert all(v["gain"] > joint.GAIN_RESOLUTION
-               for v in sel["steps"][0]["gain_without_one_cell"].values())
+    assert sel["steps"][0]["without_one_cell"]["located"]
 
 
 REPLAY_24632 = Path(__file__).parent / "data" / "criticism-seed24632"
@@ -584,8 +584,9 @@ def test_a_cause_carried_by_one_cell_is_not_kept(tmp_path):
     scan planted, 2.39 SE): the scan rate is kept; after it the pad's capacity passed every
     test then asked (p 0.012 / 0.002, cell-resampled bounds +0.010 / +0.040) on one cell: the
     60 deg wall at the toe, 2.45 SE above the scan's fit, which only a higher capacity moves,
-    and its refit let the scan fit the other cells better.  Without that cell the capacity's
-    held-out gain is below 0, so it is not kept and the selection stops at the scan."""
+    and its refit let the scan fit the other cells better.  Without that cell the data do
+    not tell the capacity from its baseline, so it is not kept and the selection stops at
+    the scan."""
     from liggghts_flume.diagnosis.round2 import criticize
 
     feats = pd.read_csv(REPLAY_24632 / "features.csv.gz")
@@ -594,13 +595,11 @@ def test_a_cause_carried_by_one_cell_is_not_kept(tmp_path):
                     candidates=["sensor_window", "sensor_scan_rate", "sensor_response_time",
                                 "sensor_capacity"])
     assert [s["cause"] for s in rep["selected"]] == ["sensor_scan_rate"], rep["steps"]
-    step2 = rep["steps"][1]
-    cap = next(o for o in step2["others"] if o["cause"] == "sensor_capacity")
+    cap = next(o for o in rep["steps"][1]["others"] if o["cause"] == "sensor_capacity")
     assert not cap["admissible"]
     # what holds it back is the cell left out, not the tests before it
+    assert cap["located"], cap
     assert all(p < joint.ALPHA for p in cap["p_family_by_scheme"].values()), cap
     assert all(v > 0 for v in cap["gain_low_one_sided"].values()), cap
-    worst = cap["gain_without_one_cell"]
-    assert min(w["gain"] for w in worst.values()) <= joint.GAIN_RESOLUTION, worst
-    assert "C1 60.0 0.0 wall" in {w["cell"] for w in worst.values()
-                                  if w["gain"] <= joint.GAIN_RESOLUTION}, worst
+    w = cap["without_one_cell"]
+    assert not w["located"] and w["cell"] == "C1 60.0 0.0 wall", w

@@ -24,8 +24,8 @@ the best single options (``_pair_step``): two causes that mask each other are ke
 the pair's gain excludes 0 and the pair beats each of them alone.  The bootstrap is paired: the cells are resampled within folds
 and both models' held-out residuals are scored on the same resample (the held-out fits are not
 repeated per resample: a refit on a resample of 21 cells with up to three parameters swung
-the gain's interval below 0 for planted effects the full fit recovers).  A kept cause's gain
-must also survive leaving out any one cell, both models refitted (``drop_one_cell_gains``).  A
+the gain's interval below 0 for planted effects the full fit recovers).  A kept cause must
+also stay located with any one cell left out (``located_without_one_cell``).  A
 candidate whose held-out score is within the bootstrap spread of the winner's is reported as
 a tie.
 """
@@ -534,9 +534,6 @@ def _bootstrap_indices(folds: np.ndarray, n_boot: int, seed: int) -> list[np.nda
 
 
 ALPHA = 0.05             # family-wise error of a selection step (see forward_selection)
-# a held-out gain (log-RMSE) no larger than this is none: two models that predict the held-out
-# cells alike differ by rounding in their interpolated grids (5e-17 measured)
-GAIN_RESOLUTION = 1e-9
 PAIR_PARTNERS = 2        # pairs at every step: each of the best singles with every other option
 
 
@@ -555,12 +552,12 @@ def forward_selection(data: CellData, candidates: list[str] | None = None, *,
     p-value below ``ALPHA`` over the options of the step) *and* holds when the cells are
     resampled (the paired cell bootstrap's one-sided ``ALPHA`` bound above 0: the parametric
     null cannot see a model error that is not noise -- a grid's interpolation, a cause that
-    mimics another -- and a gain that rests on a few cells fails here), stays above 0 with
-    any one cell left out (``drop_one_cell_gains``: a cause carried by one cell is that cell's
-    scatter as far as the data can tell), and each of its new
+    mimics another -- and a gain that rests on a few cells fails here), and each of its new
     causes is located (its profile chi^2 at the baseline value at least the chi^2(1) quantile
     of the step's family-wise level, Bonferroni over the options, above the minimum; a search
-    not open at both ends).  A pair must also beat each of its members alone under every
+    not open at both ends), also with any one cell left out (``located_without_one_cell``: a
+    cause only one cell tells from its baseline is that cell's scatter as far as the data
+    can tell).  A pair must also beat each of its members alone under every
     scheme (the cell bootstrap's intervals at that level above 0).  The best
     admissible single is taken unless an admissible pair beats it under every scheme, and
     only if no inadmissible single fits the held-out cells better while tied with it
@@ -662,13 +659,12 @@ def forward_selection(data: CellData, candidates: list[str] | None = None, *,
             if len(r["option"]) == 2:
                 ok = ok and all(ci[0] > 0.0 for m in r["over_single"].values()
                                 for ci in m.values())
-            # not resting on one cell: only for an option that passes the rest (it costs a
-            # refit per cell and scheme)
-            r["gain_without_one_cell"] = (drop_one_cell_gains(data, current, r["o"], schemes)
-                                          if ok else None)
+            # not resting on one cell: only for an option that passes the rest (a refit per
+            # cell)
+            r["without_one_cell"] = (located_without_one_cell(
+                data, r["o"], tuple(r["option"]), shape, chi2_bar) if ok else None)
             if ok:
-                ok = all(g["gain"] > GAIN_RESOLUTION
-                         for g in r["gain_without_one_cell"].values())
+                ok = r["without_one_cell"]["located"]
             r["admissible"] = ok
         adm_single = [r for r in rows if r["admissible"] and len(r["option"]) == 1]
         adm_pair = [r for r in rows if r["admissible"] and len(r["option"]) == 2]
@@ -708,7 +704,7 @@ def forward_selection(data: CellData, candidates: list[str] | None = None, *,
                                    for k, v in o["schemes"].items()},
                 "n_options": n_tests, "interval_level": 1.0 - 2.0 * q / 100.0,
                 "gain_low_one_sided": lead["gain_low_one_sided"],
-                "gain_without_one_cell": lead["gain_without_one_cell"],
+                "without_one_cell": lead["without_one_cell"],
                 "chi2_located": chi2_bar,
                 "chi2": o["fit"].chi2_min, "not_located": unlocated,
                 "ties": [" + ".join(r["option"]) for r in rows if r is not lead
@@ -726,7 +722,7 @@ def forward_selection(data: CellData, candidates: list[str] | None = None, *,
                             "gain_ci_low_by_scheme": {k: ci[0] for k, ci in r["gain_ci"].items()},
                             "p_family_by_scheme": r["p"],
                             "gain_low_one_sided": r["gain_low_one_sided"],
-                            "gain_without_one_cell": r["gain_without_one_cell"],
+                            "without_one_cell": r["without_one_cell"],
                             "located": r["located"], "admissible": r["admissible"]}
                            for r in sorted(rows, key=lambda r: r["o"]["heldout"])],
                 "kept": best is not None}
@@ -785,33 +781,43 @@ N_NULL = 500             # draws of the parametric null of a selection step's ga
                          # p-value's resolution 1/501, its SE at 0.05 about 0.01
 
 
-def drop_one_cell_gains(data: CellData, current: dict, option: dict,
-                        schemes: dict[str, np.ndarray]) -> dict[str, dict]:
-    """Per held-out scheme, the option's smallest held-out gain over the current model when
-    any one cell is left out (both models refitted and judged on the other cells), and that
-    cell: a deletion diagnostic (Belsley, Kuh & Welsch 1980, "Regression diagnostics", ch. 2).
-    A cause whose gain vanishes without one cell rests on that cell: the data cannot tell it
-    from that cell's own scatter or from an error particular to it (the 60 deg toe's wedge
-    is the cell a pad's capacity can move alone: tests/test_criticism_hidden.py, seed 24632)."""
-    out = {}
-    cells = np.arange(data.y.size)
-    for k, folds in schemes.items():
-        worst = (math.inf, None)
-        for i in cells:
-            keep = cells[cells != i]
-            if np.unique(folds[keep]).size < 2:
-                continue                    # the cell was a fold of its own: no held-out score
-            r_cur, _ = held_out(data, current["model"], pts=current["pts"],
-                                pred=current["pred"], cells=keep, folds=folds)
-            r_opt, _ = held_out(data, option["model"], pts=option["pts"],
-                                pred=option["pred"], cells=keep, folds=folds)
-            g = rms(r_cur) - rms(r_opt)
-            if g < worst[0]:
-                worst = (g, i)
-        g, i = worst
-        out[k] = {"gain": float(g),
-                  "cell": None if i is None else " ".join(
-                      str(data.cells.iloc[i][c]) for c in KEY)}
+def located_without_one_cell(data: CellData, option: dict, new: tuple, shape: str,
+                             chi2_bar: float) -> dict:
+    """Whether each of ``new`` (the option's added causes) is still located (``located``)
+    when any one cell is left out and the option refitted on the others -- a deletion
+    diagnostic (Belsley, Kuh & Welsch 1980, "Regression diagnostics", ch. 2): a cause only one
+    cell tells from its baseline cannot be told from that cell's scatter or from an error
+    particular to it (the 60 deg toe's wedge is the cell a pad's capacity can move alone:
+    tests/test_criticism_hidden.py, seed 24632).  Returns ``located``, the first cell without
+    which a cause is not (``cell``, ``cause``), and the smallest margin of the profile chi^2
+    at the baseline above the bar over the cells (``margin``; None for a cause with no
+    baseline on its axis, judged by its search alone).
+
+    In-sample on purpose: a held-out gain with one cell out also tests the folds (a cause
+    located by one training cell of a small fold -- rolling friction at 30 deg, the only x = 0
+    cell it moves much -- loses its held-out gain without that cell however many cells of the
+    other fold it moves)."""
+    mu, n = option["pred"]
+    c2cells = chi2_matrix(data, mu, n)
+    finite = np.isfinite(c2cells)
+    total = np.where(finite, c2cells, 0.0).sum(axis=1)
+    out = {"located": True, "cell": None, "cause": None, "margin": None}
+    for i in range(data.y.size):
+        c2 = total - np.where(finite[:, i], c2cells[:, i], 0.0)
+        f = summarize(option["model"], option["pts"], c2)
+        for c in new:
+            base = baseline_x(data, c, shape)
+            if base is not None and c in f.profiles and not is_discrete(c):
+                prof = f.profiles[c]
+                xs = np.array(list(prof))
+                at = prof[xs[np.argmin(np.abs(xs - base))].item()]
+                m = at - min(prof.values()) - chi2_bar
+                out["margin"] = m if out["margin"] is None else min(out["margin"], m)
+            if out["located"] and not located(f, c, base, chi2_bar):
+                out.update(located=False, cause=c,
+                           cell=" ".join(str(data.cells.iloc[i][k]) for k in KEY))
+    if out["margin"] is not None:
+        out["margin"] = float(out["margin"])
     return out
 
 

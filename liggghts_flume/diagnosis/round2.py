@@ -379,6 +379,19 @@ def write(report: dict, cells: pd.DataFrame, out: Path, *, figures: bool = True)
         plot_measured_vs_selected(cells, report, out / "measured_vs_simulated.png")
 
 
+def _one_cell_text(w: dict | None) -> str:
+    """The report's words on a step lead's located test with any one cell left out."""
+    if not w:
+        return ""
+    if not w["located"]:
+        return (f" Without the cell {w['cell']} the data no longer tell {w['cause']} from its "
+                "baseline: it rests on that cell, and is not kept.")
+    if w.get("margin") is not None:
+        return (f" Located with any one cell left out (smallest profile chi² margin above the "
+                f"bar: {w['margin']:.2f}).")
+    return " Located with any one cell left out."
+
+
 def _fmt(v) -> str:
     if v is None:
         return "-"
@@ -417,15 +430,12 @@ def _selection_lines(path: list, steps: list, selected: list) -> list[str]:
                      + f" (needed: below {a:g}), lower bound with the cells resampled "
                      + ", ".join(f"{k} {v:.3f}" for k, v in lo.items())
                      + f" (needed: above 0, one-sided {1 - a:.0%}), "
-                     + (("smallest with any one cell left out "
-                         + ", ".join(f"{k} {v['gain']:.3f} (without {v['cell']})"
-                                     for k, v in s["gain_without_one_cell"].items())
-                         + " (needed: above 0), ") if s.get("gain_without_one_cell") else "")
                      + "under every scheme; "
                      f"intervals at {s['interval_level']:.4f}, located at chi² "
                      f"{s['chi2_located']:.2f}."
                      + (f" Not located: {', '.join(s['not_located'])}." if s.get("not_located")
                         else "")
+                     + _one_cell_text(s.get("without_one_cell"))
                      + (f" Not separated from the lead (held-out difference within its "
                         f"interval): {', '.join(s['tied_singles'])}." if s.get("tied_singles")
                         else "")
@@ -439,9 +449,9 @@ def _selection_lines(path: list, steps: list, selected: list) -> list[str]:
                          f"of the two alone (lowest bound of the gain over each alone: {over}).")
     lines += ["", "Selected:" if selected else
               "Selected: nothing (no located option's held-out gain is both beyond what the "
-              "current model's own scatter gives, family-wise, above 0 with the cells "
-              "resampled and with any one cell left out, under every held-out scheme, "
-              "without a better-fitting cause tied with it)."]
+              "current model's own scatter gives, family-wise, and above 0 with the cells "
+              "resampled, under every held-out scheme, located also with any one cell left "
+              "out, without a better-fitting cause tied with it)."]
     for s in selected:
         ci = s["ci"]
         lines.append(f"- **{s['cause']}** = {_fmt(s['estimate'])}"
