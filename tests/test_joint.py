@@ -559,7 +559,8 @@ def test_a_cause_only_one_cell_locates_is_not_located_without_it(tmp_path):
     assert joint.located(joint.fit(data, cap["model"], pts=cap["pts"], pred=cap["pred"]),
                          "sensor_capacity", base)
     w = joint.located_without_one_cell(data, cap, ("sensor_capacity",), "spheres", joint.CHI2_95)
-    cell = " ".join(str(data.cells.iloc[k][c]) for c in joint.KEY)
+    # the truth's cell k is row k of _cells(); data.cells are sorted by key
+    cell = " ".join(str(cells.iloc[k][c]) for c in joint.KEY)
     assert not w["located"] and w["cell"] == cell and w["margin"] < 0, (w, cell)
     sel = joint.forward_selection(data, ["sensor_capacity", "sensor_window"], seed=seed)
     assert sel["selected"] == [], sel["steps"]
