@@ -769,12 +769,16 @@ def located(fitres: JointFit, cause: str, baseline=None, chi2_bar: float = CHI2_
     prof = fitres.profiles.get(cause, {})
     if baseline is None or not prof:
         return True
-    if isinstance(baseline, str) or is_discrete(cause):
-        at = prof.get(baseline)
-    else:
-        xs = np.array(list(prof))
-        at = prof[xs[np.argmin(np.abs(xs - baseline))].item()]
+    at = _profile_at(prof, cause, baseline)
     return at is None or at - min(prof.values()) >= chi2_bar
+
+
+def _profile_at(prof: dict, cause: str, baseline):
+    """A profile chi^2 at the baseline value (a continuous cause: at its nearest node)."""
+    if isinstance(baseline, str) or is_discrete(cause):
+        return prof.get(baseline)
+    xs = np.array(list(prof))
+    return prof[xs[np.argmin(np.abs(xs - baseline))].item()]
 
 
 N_NULL = 500             # draws of the parametric null of a selection step's gain test: a
@@ -809,9 +813,7 @@ def located_without_one_cell(data: CellData, option: dict, new: tuple, shape: st
             base = baseline_x(data, c, shape)
             if base is not None and c in f.profiles and not is_discrete(c):
                 prof = f.profiles[c]
-                xs = np.array(list(prof))
-                at = prof[xs[np.argmin(np.abs(xs - base))].item()]
-                m = at - min(prof.values()) - chi2_bar
+                m = _profile_at(prof, c, base) - min(prof.values()) - chi2_bar
                 out["margin"] = m if out["margin"] is None else min(out["margin"], m)
             if out["located"] and not located(f, c, base, chi2_bar):
                 out.update(located=False, cause=c,
