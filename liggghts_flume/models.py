@@ -314,3 +314,147 @@ def _val(v) -> str:
     if isinstance(v, int) and not isinstance(v, bool):
         return str(v)                  # a count (spheres a clump) stays an integer
     return f'"{v}"' if isinstance(v, str) else _num(v)
+
+
+# --- the validated error of a model, and the default model ------------------------------
+
+DEFAULT_MODEL = "default"          # the reference meaning "the best validated model for the shape"
+REPO_ROOT = MODEL_DIR.parent.parent.parent
+CRITICISM_REPORT = REPO_ROOT / "results" / "diagnosis" / "report.json"
+# the criticism's verdicts an adopted estimate may carry and still be a default
+# (diagnosis.causes: a physical value inside its cited range, or a categorical choice)
+DEFAULT_PLAUSIBILITY = ("plausible", "a choice")
+
+
+def model_estimates(model: FlumeModel) -> dict:
+    """cause -> its provenance entry (estimate, ci, search, plausibility) of an adopted model."""
+    return {k: v for k, v in model.provenance.items() if isinstance(v, dict) and "estimate" in v}
+
+
+def _report(path: Path | str | None) -> dict | None:
+    import json
+
+    if not path:
+        return None
+    p = Path(path)
+    p = p if p.is_absolute() else REPO_ROOT / p
+    if not p.exists():
+        return None
+    try:
+        return json.loads(p.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise ReadError(f"{p}: not a criticism report ({exc})") from None
+
+
+def _rel(path: Path | str) -> str:
+    p = Path(path)
+    try:
+        return str(p.resolve().relative_to(REPO_ROOT))
+    except ValueError:
+        return str(p)
+
+
+def model_heldout(model: FlumeModel, shape: str,
+                  report_path: Path | str | None = None) -> dict | None:
+    """The held-out error of ``model`` for ``shape`` as the criticism that adopted it measured
+    it (parameters fitted on one fold's cells of Tables 2-3, judged on the other's), or None
+    where no validation scored this model on this shape.
+
+    Returns {heldout_log_rmse, heldout_log_rmse_by_scheme, baseline_heldout_log_rmse, causes,
+    estimate, selection, what, source}.  The one source of a model's error band: the run
+    report, the design chart and a campaign's metrics all read it.  A shape's own (or a
+    physical-only) selection carries its figures in the model file; the main selection's
+    per-shape figures are in its report, valid for a model whose estimates are the report's
+    (an older model adopted from an earlier report at the same path has none); the baseline's
+    are the report's ``per_shape`` baseline, else those recorded in the model files of the
+    shape's own selections."""
+    check_choice("shape", shape, ("spheres", "clumps"))
+    if model.selected_for not in (None, shape):
+        return None
+    prov, est = model.provenance, model_estimates(model)
+    if model.name == "baseline" and not model.changes_runs and model.pad == PadSettings():
+        return _baseline_heldout(shape, report_path)
+    if model.selected_for or prov.get("selection"):
+        if prov.get("selected_heldout_log_rmse") is None:
+            return None
+        if model.selected_for is None and model.shape not in (None, shape):
+            return None
+        return {"heldout_log_rmse": float(prov["selected_heldout_log_rmse"]),
+                "heldout_log_rmse_by_scheme": prov.get("selected_heldout_by_scheme"),
+                "baseline_heldout_log_rmse": prov.get("baseline_heldout_log_rmse"),
+                "causes": list(est), "estimate": {c: e["estimate"] for c, e in est.items()},
+                "selection": prov.get("selection", "the criticism's selection"),
+                "what": f"{model.label()}, {prov.get('held_out', 'held out')}",
+                "source": model.source}
+    report = _report(report_path or prov.get("report"))
+    block = (report or {}).get("per_shape", {}).get(shape)
+    if not block or {c: e["estimate"] for c, e in est.items()} != block.get("estimate"):
+        return None
+    return {**{k: v for k, v in block.items() if k != "baseline"},
+            "heldout_log_rmse": float(block["heldout_log_rmse"]),
+            "heldout_log_rmse_by_scheme": None,
+            "baseline_heldout_log_rmse": block.get("baseline", {}).get("heldout_log_rmse"),
+            "causes": list(block.get("causes", [])), "estimate": dict(block["estimate"]),
+            "selection": "the criticism's selection",
+            "what": f"{model.label()}, {report.get('held_out', 'held out')}",
+            "source": _rel(report_path or REPO_ROOT / prov["report"])}
+
+
+def _baseline_heldout(shape: str, report_path: Path | str | None) -> dict | None:
+    path = report_path or CRITICISM_REPORT
+    block = ((_report(path) or {}).get("per_shape", {}).get(shape) or {}).get("baseline")
+    if block and block.get("heldout_log_rmse") is not None:
+        v, source = float(block["heldout_log_rmse"]), _rel(path)
+    else:
+        own = [m for m in adopted_models() if m.selected_for == shape
+               and m.provenance.get("baseline_heldout_log_rmse") is not None]
+        if not own:
+            return None
+        newest = max(own, key=lambda m: m.version)
+        v, source = float(newest.provenance["baseline_heldout_log_rmse"]), newest.source
+    return {"heldout_log_rmse": v, "heldout_log_rmse_by_scheme": None,
+            "baseline_heldout_log_rmse": v, "causes": [], "estimate": {},
+            "selection": "none (the calibrated contact, the assumed pads)",
+            "what": "baseline (calibrated contact, integrating 10 ms at 100 Hz)",
+            "source": source}
+
+
+def error_band(model: FlumeModel, shape: str, report_path: Path | str | None = None) -> dict | None:
+    """``model_heldout`` as a multiplicative band: a prediction F is within F ×/÷ factor of
+    the lab one log-RMSE around (factor = exp(held-out log-RMSE)), or None."""
+    h = model_heldout(model, shape, report_path)
+    if h is None:
+        return None
+    return {**h, "model": model.label(), "shape": shape,
+            "factor": math.exp(h["heldout_log_rmse"])}
+
+
+def adopted_models(directory: Path | None = None) -> list[FlumeModel]:
+    """Every model file of ``directory`` (default inputs/models), by name."""
+    directory = MODEL_DIR if directory is None else Path(directory)
+    return [load_model(p) for p in sorted(directory.glob("*.toml"))]
+
+
+def default_candidates(shape: str, directory: Path | None = None) -> list[dict]:
+    """The models that may be ``shape``'s default, best first: baseline and each adopted model
+    that holds for the shape, every estimate of which the criticism judged plausible (an
+    estimate with no verdict, or an implausible one adopted with --allow-implausible, is
+    never a default: issue 27), scored by its held-out log-RMSE."""
+    rows = []
+    for m in [FlumeModel(), *adopted_models(directory)]:
+        est = model_estimates(m)
+        if any(e.get("plausibility") not in DEFAULT_PLAUSIBILITY for e in est.values()):
+            continue
+        h = model_heldout(m, shape)
+        if h is None:
+            continue
+        rows.append({"model": m, "heldout_log_rmse": h["heldout_log_rmse"], "heldout": h})
+    return sorted(rows, key=lambda r: (r["heldout_log_rmse"], r["model"].name != "baseline"))
+
+
+def default_model(shape: str, directory: Path | None = None) -> FlumeModel:
+    """The best validated model for ``shape`` (``default_candidates``' first): the default
+    of ``flume run``, ``flume demo`` and scenario files (``--model baseline`` for the
+    calibrated baseline)."""
+    rows = default_candidates(shape, directory)
+    return rows[0]["model"] if rows else FlumeModel()

@@ -9,6 +9,7 @@ import dataclasses
 from .calibrated import (DEFAULT_STONE_SHAPE, calibrated_contact, calibration_model,
                          read_calibrated, resolve_stone_shape)
 from .errors import FlumeInputError
+from .models import DEFAULT_MODEL, FlumeModel, default_model, load_model, model_heldout
 from .recalibration_files import Recalibration
 from .scenario import Scenario
 
@@ -80,3 +81,32 @@ def apply_model(model, scenario: Scenario) -> Scenario:
     if not model.contact:
         return scenario
     return scenario.replace(contact=dataclasses.replace(scenario.contact_model, **model.contact))
+
+
+def resolve_model(ref, shape: str, *, own_contact: bool = False,
+                  scenario=None) -> tuple[FlumeModel, str]:
+    """(model, why) for a model reference of a run: ``default`` (or None) is the shape's best
+    validated model, unless the run brings its own contact (a calibration file, Table 6, or
+    contact values; ``scenario.contact`` set) or stones its calibration was not made with,
+    which the default does not override: then the baseline, and ``why`` says so.  Any other
+    reference is ``load_model``'s (and ``why`` is empty)."""
+    if ref not in (None, DEFAULT_MODEL):
+        return load_model(ref), ""
+    if own_contact or (scenario is not None and scenario.contact is not None):
+        return FlumeModel(), ("baseline: the run sets its own contact, which the default model "
+                              "would change (--model NAME applies one anyway)")
+    m = default_model(shape)
+    if scenario is not None and m.name != "baseline":
+        try:
+            with_recalibration(m, scenario)
+        except FlumeInputError as e:
+            return FlumeModel(), (f"baseline: the default {m.label()} cannot run this case "
+                                  f"(it needs {e.allowed})")
+    h = model_heldout(m, shape)
+    if h is None:
+        return m, f"the default for the {shape}"
+    base = h.get("baseline_heldout_log_rmse")
+    return m, (f"the default for the {shape}: the lowest held-out log-RMSE of the plausible "
+               f"adopted models, {h['heldout_log_rmse']:.3f}"
+               + (f" (baseline {base:.3f})" if base is not None and m.name != "baseline" else "")
+               + "; --model baseline for the calibrated baseline")

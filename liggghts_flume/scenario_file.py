@@ -13,7 +13,8 @@ times in s, rates in Hz, pressures in Pa.
     [cluster]  table1 ("C1" | "C2"), name, n_stones, mass_kg, cu, cc, density_kg_m3,
                d_min_m, d_max_m, mean_diameter_m, sizes_csv | sizes_m, reduced_to, seed
     [stones]   shape ("spheres" | "clumps"), spheres_per_clump
-    [contact]  base ("calibrated" | "table6"), file, model, and any ContactModel field
+    [contact]  base ("calibrated" | "table6"), file, model ("default" | "baseline" | a name in
+               inputs/models | a .toml file), and any ContactModel field
     [sensor]   any models.PadSettings field (overrides the model's pads)
     [control]  any RunControl field
 
@@ -38,8 +39,8 @@ import tomli_w
 from .contact import ContactModel
 from .errors import FlumeInputError, ReadError
 from .geometry import Flume
-from .models import MODEL_DIR, FlumeModel, PadSettings, load_model
-from .recalibrated_scenarios import with_recalibration
+from .models import DEFAULT_MODEL, MODEL_DIR, FlumeModel, PadSettings, load_model
+from .recalibrated_scenarios import resolve_model, with_recalibration
 from .rocks.gradation import gradation_coefficients
 from .rocks.shapes import shape_dict
 from .rocks.spec import CLUSTERS, ClusterSpec
@@ -111,14 +112,18 @@ def read_toml(path: Path | str, kind: str) -> tuple[Path, str, dict]:
         raise ReadError(f"{path}: not a TOML file ({exc})") from None
 
 
-def load_scenario_file(path: Path | str) -> ScenarioFile:
-    """Read and validate a scenario file; errors name the file, key, value and what is allowed."""
+def load_scenario_file(path: Path | str, *, model_default: str = DEFAULT_MODEL) -> ScenarioFile:
+    """Read and validate a scenario file; errors name the file, key, value and what is allowed.
+    ``model_default``: the model of a file that names none (``default``: the shape's best
+    validated one; a campaign's base reads ``baseline``, its models are the campaign's)."""
     path, text, doc = read_toml(path, "scenario file")
-    return scenario_from_dict(doc, where=str(path), base_dir=path.parent, path=path, text=text)
+    return scenario_from_dict(doc, where=str(path), base_dir=path.parent, path=path, text=text,
+                              model_default=model_default)
 
 
 def scenario_from_dict(doc: dict, *, where: str = "<scenario>", base_dir: Path | None = None,
-                       path: Path | None = None, text: str = "") -> ScenarioFile:
+                       path: Path | None = None, text: str = "",
+                       model_default: str = DEFAULT_MODEL) -> ScenarioFile:
     """The ScenarioFile of an already parsed document (a sweep's cases come through here)."""
     base_dir = Path(base_dir) if base_dir is not None else Path.cwd()
     _check_layout(doc, where)
@@ -166,7 +171,15 @@ def scenario_from_dict(doc: dict, *, where: str = "<scenario>", base_dir: Path |
     scenario = _build(Scenario, scen_kw, where, names)
 
     contact_doc = dict(doc.get("contact", {}))
-    model = _model(contact_doc.pop("model", "baseline"), where, base_dir)
+    ref = contact_doc.pop("model", model_default)
+    if ref == DEFAULT_MODEL:
+        # the shape's best validated model, unless the file brings a contact of its own
+        own = contact_doc.get("base", "calibrated") != "calibrated" or any(
+            k != "base" for k in contact_doc)
+        model, _ = resolve_model(DEFAULT_MODEL, scenario.shape, own_contact=own,
+                                 scenario=scenario)
+    else:
+        model = _model(ref, where, base_dir)
     try:            # the model's re-calibrated choice first: it sets the calibrated base
         scenario = with_recalibration(model, scenario)
     except FlumeInputError as e:
@@ -474,8 +487,10 @@ stone_shape = "rounded-v1"  # the clumps' shapes: "rounded-v1" (the smooth stone
 
 [contact]
 base = "calibrated"      # "calibrated" (inputs/calibrated.toml, for the shape) or "table6"
-model = "baseline"       # "baseline", an adopted model ("extended-v2": inputs/models/), or a
-                         # model .toml: its contact changes and its pad (sensor) model
+model = "default"        # "default": the shape's best validated adopted model (the lowest
+                         # held-out error of those with plausible values; the baseline if
+                         # this section sets a contact of its own), "baseline", an adopted
+                         # model ("extended-v3-clumps": inputs/models/), or a model .toml
 # file = "contact.toml"  # a TOML of ContactModel fields applied on top of base
 # friction = 0.38        # ... and any ContactModel field (liggghts_flume/contact.py) here
 

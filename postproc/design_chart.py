@@ -70,29 +70,32 @@ LABELS = {"wall.offset_m": "wall offset from the toe (m)",
           "flume.slope_angle_deg": "slope angle (deg)", "cluster.mass_kg": "cluster mass (kg)"}
 
 
-def validation_band(pad: dict, shape: str, report_path: Path | str = REPORT) -> dict | None:
-    """The held-out log-RMSE of the validation for this pad model and shape, or None.
+def validation_band(model, pad: dict, shape: str,
+                    report_path: Path | str | None = None) -> dict | None:
+    """The measured error of ``model`` (a models.FlumeModel) for ``shape`` read by ``pad``
+    (models.error_band: the held-out log-RMSE of the criticism that adopted it), or None
+    where no validation scored that model, or where the pads are not the model's own (the
+    error was measured through the model's pads)."""
+    from liggghts_flume.models import error_band
 
-    The criticism (report.json ``per_shape``) scored, per shape, the baseline pads and the
-    instantaneous scan at the rate it fitted; a pad it did not score has no measured error."""
-    path = Path(report_path)
-    if not path.exists():
-        raise ReadError(f"{path}: no criticism report (flume criticize writes it)")
-    per = json.loads(path.read_text()).get("per_shape", {}).get(shape)
-    if per is None:
+    if PadSettings(**pad) != model.pad:
         return None
-    pad = PadSettings(**pad)
-    if pad == PadSettings():
-        v = per["baseline"]["heldout_log_rmse"]
-        what = "baseline pads (integrating 10 ms at 100 Hz)"
-    else:
-        rate = per.get("estimate", {}).get("sensor_scan_rate")
-        if rate is None or pad != PadSettings(frame="scan", rate_hz=float(rate)):
-            return None
-        v = per["heldout_log_rmse"]
-        what = f"pads scanning at {rate:g} frames/s"
-    return {"heldout_log_rmse": float(v), "factor": math.exp(float(v)), "what": what,
-            "shape": shape, "source": _rel(path)}
+    return error_band(model, shape, report_path)
+
+
+def sweep_model(sweep: dict, shape: str):
+    """The model a sweep's ``shape`` cases ran under (sweep.json ``model_by_shape``; a sweep
+    written before it had one model, ``model_source``), with the pad that read them."""
+    from liggghts_flume.models import MODEL_DIR, load_model
+
+    entry = sweep.get("model_by_shape", {}).get(shape) or {
+        "source": sweep.get("model_source", "built-in baseline"), "pad": sweep["pad"]}
+    src = entry["source"]
+    if src == "built-in baseline":
+        return load_model(None), entry["pad"]
+    p = Path(src)
+    p = p if p.is_absolute() else MODEL_DIR.parent.parent / p   # the package's own models
+    return load_model(p if p.exists() else src), entry["pad"]
 
 
 def _rel(path: Path) -> str:
@@ -195,7 +198,7 @@ def caption(force: str, sweep: dict, bands: dict[str, dict | None], n_seeds: lis
 
 
 def design_chart(sweep_dir: Path | str, out: Path | str | None = None, *,
-                 force: str = DEFAULT_FORCE, report_path: Path | str = REPORT) -> dict:
+                 force: str = DEFAULT_FORCE, report_path: Path | str | None = None) -> dict:
     """Draw the chart(s) of a sweep directory; write PNG, CSV and caption; return the paths."""
     from .plotting import pyplot
 
@@ -209,7 +212,7 @@ def design_chart(sweep_dir: Path | str, out: Path | str | None = None, *,
     check_against_runs(runs, sweep, Path(sweep_dir) / "runs.csv")
     out = Path(out) if out else Path(sweep_dir)
     out.mkdir(parents=True, exist_ok=True)
-    bands = {sh: validation_band(sweep["pad"], sh, report_path)
+    bands = {sh: validation_band(*sweep_model(sweep, sh), sh, report_path)
              for sh in sorted(runs["shape"].astype(str).unique())}
     table = chart_table(runs, sweep["varied"], force, bands)
     stiff = stiffness_band(force)

@@ -12,10 +12,12 @@ from .summary import flume_summary, write_summary
 
 
 def flume_report(run_dir: Path | str, out: Path | str, *, render: bool = True,
-                 pad=None, model_label: str = "baseline", response_times_s=None) -> dict:
+                 pad=None, model_label: str = "baseline", response_times_s=None,
+                 error_band: dict | None = None) -> dict:
     """``pad``: models.PadSettings that read the run (default the baseline pads);
     ``response_times_s``: the structural response times of the design loads (default
-    ``postproc.design_loads.RESPONSE_TIMES_S``)."""
+    ``postproc.design_loads.RESPONSE_TIMES_S``); ``error_band``: the model's measured error
+    (``models.error_band``), put beside the sensed force in the summary."""
     from .design_loads import RESPONSE_TIMES_S, design_loads
 
     result = FlumeRunResult(run_dir)
@@ -25,6 +27,13 @@ def flume_report(run_dir: Path | str, out: Path | str, *, render: bool = True,
     summary = (flume_summary(result) if pad is None else
                flume_summary(result, wall_sensor=wall_sensor, base_sensor=pad.sensor("base")))
     summary["model"] = model_label
+    summary["error_band"] = None
+    if error_band is not None:
+        f, k = summary["impact_force_N"], error_band["factor"]
+        summary["error_band"] = {
+            "factor": k, "heldout_log_rmse": error_band["heldout_log_rmse"],
+            "impact_force_lo_N": f / k, "impact_force_hi_N": f * k,
+            "what": error_band["what"], "source": error_band["source"]}
     summary["design_loads"] = design_loads(
         result, RESPONSE_TIMES_S if response_times_s is None else response_times_s)
     p = summary

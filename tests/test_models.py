@@ -1,5 +1,7 @@
 """Named models: the baseline, adopted extensions, their validation and provenance."""
 
+import math
+
 import pytest
 
 from liggghts_flume.errors import FlumeInputError, ReadError
@@ -245,3 +247,58 @@ def test_adopt_physical_writes_the_selection_among_physical_causes(tmp_path, cap
     assert cli.main(["adopt", "--report", str(rp), "--physical", "--name", "x-v1",
                      "--out", str(tmp_path / "x.toml")]) == 2
     assert "--physical=" in capsys.readouterr().err
+
+
+# --- the default model: the best validated one ------------------------------------------
+
+def _own_selection(directory, name, shape, heldout, plausibility, friction=0.9):
+    (directory / f"{name}.toml").write_text(
+        f'[model]\nname = "{name}"\nversion = 3\nselected_for = "{shape}"\n'
+        f'[contact]\nrunout_friction = {friction}\n'
+        '[provenance]\nselection = "physical causes only"\n'
+        f"baseline_heldout_log_rmse = 1.7\nselected_heldout_log_rmse = {heldout}\n"
+        f'runout_friction = {{ estimate = {friction}, ci = [0.8, 1.0], search = "closed", '
+        f'plausibility = "{plausibility}" }}\n')
+
+
+def test_the_default_is_the_plausible_model_with_the_lowest_held_out_error(tmp_path):
+    from liggghts_flume.models import default_candidates, default_model
+
+    _own_selection(tmp_path, "good", "spheres", 1.2, "plausible")
+    _own_selection(tmp_path, "better", "spheres", 1.0, "plausible", friction=0.95)
+    # the lowest error of all, but its estimate is outside the cited range: never a default
+    _own_selection(tmp_path, "implausible", "spheres", 0.5, "implausible")
+    # a clumps' own selection does not hold for the spheres
+    _own_selection(tmp_path, "clumps-own", "clumps", 0.3, "plausible")
+    names = [r["model"].name for r in default_candidates("spheres", tmp_path)]
+    assert names == ["better", "good", "baseline"]     # the baseline: 1.70, the report's
+    assert default_model("spheres", tmp_path).name == "better"
+    assert default_model("clumps", tmp_path).name == "clumps-own"
+    # no adopted model better than nothing: the baseline
+    empty = tmp_path / "none"
+    empty.mkdir()
+    assert default_model("spheres", empty).name == "baseline"
+
+
+def test_a_run_with_its_own_contact_or_stones_keeps_the_baseline():
+    from liggghts_flume.contact import ContactModel
+    from liggghts_flume.recalibrated_scenarios import resolve_model
+
+    m, why = resolve_model("default", "clumps", scenario=Scenario())
+    assert m.name != "baseline" and "lowest held-out" in why
+    m, why = resolve_model("default", "clumps", scenario=Scenario(contact=ContactModel()))
+    assert m.name == "baseline" and "its own contact" in why
+    # the clumps' default was calibrated with the rounded stones at 12 spheres a clump
+    m, why = resolve_model("default", "clumps", scenario=Scenario(spheres_per_clump=24))
+    assert m.name == "baseline" and "spheres_per_clump" in why
+    # a model named is the model named, whatever the default
+    assert resolve_model("baseline", "clumps", scenario=Scenario())[0].name == "baseline"
+
+
+def test_the_error_band_of_every_committed_default_is_below_the_baseline():
+    from liggghts_flume.models import default_model, error_band
+
+    for shape in ("spheres", "clumps"):
+        band = error_band(default_model(shape), shape)
+        assert band["heldout_log_rmse"] <= band["baseline_heldout_log_rmse"]
+        assert band["factor"] == pytest.approx(math.exp(band["heldout_log_rmse"]))

@@ -10,7 +10,8 @@ from liggghts_flume.cli import main
 from liggghts_flume.design_formulas import hydrodynamic_force_N, hydrodynamic_force_from_flux_N
 from liggghts_flume.errors import FlumeInputError
 from liggghts_flume.experiments.flume import run_key, stones_for
-from liggghts_flume.models import PadSettings, load_model
+from liggghts_flume.models import PadSettings, default_model, load_model
+from liggghts_flume.recalibrated_scenarios import apply_model
 from liggghts_flume.rocks import gradation_coefficients
 from liggghts_flume.rocks.spec import ClusterSpec
 from liggghts_flume.runstore import params_hash
@@ -35,10 +36,20 @@ def test_the_init_file_is_the_default_scenario(tmp_path, capsys):
     assert main(["init", str(path)]) == 0
     assert "flume run" in capsys.readouterr().out
     sf = load_scenario_file(path)
-    assert key(sf.scenario) == key(Scenario())
-    assert sf.pad == PadSettings()
+    # the paper's default case under the clumps' default model (the best validated one)
+    default = default_model("clumps")
+    assert sf.model == default and default.name != "baseline"
+    assert key(sf.scenario) == key(apply_model(default, Scenario()))
+    assert sf.pad == default.pad
     # an empty file too: every key is optional
-    assert key(load_scenario_file(write(tmp_path, "", "empty.toml")).scenario) == key(Scenario())
+    assert key(load_scenario_file(write(tmp_path, "", "empty.toml")).scenario) == key(
+        apply_model(default, Scenario()))
+    # model = "baseline" is the calibrated baseline, the Scenario's own contact
+    base = load_scenario_file(write(tmp_path, '[contact]\nmodel = "baseline"\n', "b.toml"))
+    assert key(base.scenario) == key(Scenario()) and base.model.name == "baseline"
+    # a file with a contact of its own keeps it: the default is not laid over it
+    own = load_scenario_file(write(tmp_path, '[contact]\nfriction = 0.5\n', "own.toml"))
+    assert own.model.name == "baseline" and own.scenario.contact_model.friction == 0.5
     # and init refuses to overwrite
     assert main(["init", str(path)]) == 2
 
@@ -50,14 +61,16 @@ def test_the_canonical_file_of_the_default_clumps_gives_back_the_same_run(tmp_pa
     assert sf.scenario.shape == "clumps"
     again = load_scenario_file(write(tmp_path, canonical_toml(sf), "again.toml"))
     assert again.scenario.stone_shape_spec == sf.scenario.stone_shape_spec
-    assert key(again.scenario) == key(sf.scenario) == key(Scenario())
+    assert key(again.scenario) == key(sf.scenario) == key(apply_model(default_model("clumps"),
+                                                                      Scenario()))
+    assert again.model == sf.model          # the canonical file names the model it ran under
 
 
 def test_canonical_file_gives_back_the_same_run(tmp_path):
     text = default_file_text().replace('table1 = "C1"', 'table1 = "C1"\nname = "mine"\n'
                                        'n_stones = 40\nmass_kg = 6.0') \
         .replace('shape = "clumps"', 'shape = "spheres"') \
-        .replace('model = "baseline"', 'model = "extended-v2"\nfriction = 0.5')
+        .replace('model = "default"', 'model = "extended-v2"\nfriction = 0.5')
     sf = load_scenario_file(write(tmp_path, text))
     spec = sf.scenario.cluster
     assert isinstance(spec, ClusterSpec) and spec.n_stones == 40 and spec.mass_kg == 6.0
@@ -202,19 +215,35 @@ def test_a_bad_sweep_names_the_sweep_file_and_the_case(tmp_path, body, message):
     assert str(err.value).splitlines()[0] == f"{sweep}: {message}"
 
 
-def test_the_error_band_is_read_from_the_criticism_report():
+def test_the_error_band_is_the_models_own_held_out_error():
     per = json.loads(REPORT.read_text())["per_shape"]
-    ext = dataclasses_asdict(load_model("extended-v2").pad)
-    assert validation_band(ext, "spheres")["heldout_log_rmse"] == per["spheres"]["heldout_log_rmse"]
+    v2 = load_model("extended-v2")
+    ext = dataclasses_asdict(v2.pad)
+    assert (validation_band(v2, ext, "spheres")["heldout_log_rmse"]
+            == per["spheres"]["heldout_log_rmse"])
     # extended-v1 (1.449 frames/s) was adopted from the criticism before Round 4: the
-    # committed report did not score its pad, so no error is claimed for it
-    assert validation_band(dataclasses_asdict(load_model("extended-v1").pad), "spheres") is None
+    # committed report did not score it, so no error is claimed for it
+    v1 = load_model("extended-v1")
+    assert validation_band(v1, dataclasses_asdict(v1.pad), "spheres") is None
     base = dataclasses_asdict(PadSettings())
-    assert (validation_band(base, "clumps")["heldout_log_rmse"]
+    baseline = load_model("baseline")
+    assert (validation_band(baseline, base, "clumps")["heldout_log_rmse"]
             == per["clumps"]["baseline"]["heldout_log_rmse"])
     # the clumps' refit chose another scan rate than extended-v2's: no measured error for it
-    assert validation_band(ext, "clumps") is None
-    assert validation_band(dataclasses_asdict(PadSettings(rate_hz=50.0)), "spheres") is None
+    assert validation_band(v2, ext, "clumps") is None
+    # pads other than the model's own: the error was not measured through them
+    assert validation_band(baseline, dataclasses_asdict(PadSettings(rate_hz=50.0)),
+                           "spheres") is None
+    # a shape's own selection carries its figures in its model file, for that shape only
+    v3 = load_model("extended-v3-clumps")
+    band = validation_band(v3, base, "clumps")
+    assert band["heldout_log_rmse"] == v3.provenance["selected_heldout_log_rmse"]
+    assert band["heldout_log_rmse"] < band["baseline_heldout_log_rmse"]
+    assert validation_band(v3, base, "spheres") is None
+    # a baseline pad on the spheres model: scored; the same model on a pad it was not: not
+    v3s = load_model("extended-v3-spheres")
+    assert validation_band(v3s, base, "spheres")["source"] == v3s.source
+    assert validation_band(v3s, ext, "spheres") is None
 
 
 def dataclasses_asdict(pad):
@@ -257,7 +286,7 @@ def test_a_model_with_a_recalibrated_choice_sets_the_files_calibrated_base(tmp_p
 
     model = write(tmp_path, '[model]\nname = "hertz-test"\n[recalibrated]\n'
                   'contact_law = "hertz"\n[contact]\nrunout_friction = 0.91\n', "hertz.toml")
-    text = default_file_text().replace('model = "baseline"', f'model = "{model}"\nfriction = 0.5')
+    text = default_file_text().replace('model = "default"', f'model = "{model}"\nfriction = 0.5')
     sf = load_scenario_file(write(tmp_path, text))
     c = sf.scenario.contact
     hertz = calibrated_contact(sf.scenario.shape, recalibration("contact_law", "hertz").path)

@@ -3,7 +3,6 @@ finished runs read by another model's pads (``--from-runs``)."""
 
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 
@@ -185,7 +184,7 @@ def _campaign_base(path: str, table6: bool):
 
     if not Path(path).is_file():
         raise FlumeInputError("--base", path, "an existing scenario file (flume init writes one)")
-    s = load_scenario_file(path).scenario
+    s = load_scenario_file(path, model_default="baseline").scenario
     if s.contact not in (None, default_contact(s.shape), ContactModel()):
         raise FlumeInputError("--base", path, "a scenario file without [contact] changes (the "
                               "campaign's contact follows each shape: choose it with --contact, "
@@ -260,24 +259,11 @@ def _model_metrics(by_shape: dict) -> dict:
 
 
 def _heldout_metrics(model) -> dict:
-    """An adopted model's held-out figures, from the criticism that chose it (parameters
-    fitted on one fold's cells, judged on the other's): a shape's own or a physical-only
-    selection from the model file's provenance (the figures of its selection path), the
-    main selection's from its report, per shape."""
-    prov = model.provenance
-    if model.selected_for or prov.get("selection"):
-        causes = [k for k, v in prov.items() if isinstance(v, dict) and "estimate" in v]
-        block = {"causes": causes,
-                 "estimate": {c: prov[c]["estimate"] for c in causes},
-                 "selection": prov.get("selection", "the criticism's selection"),
-                 "baseline_heldout_log_rmse": prov.get("baseline_heldout_log_rmse"),
-                 "heldout_log_rmse": prov.get("selected_heldout_log_rmse"),
-                 "heldout_log_rmse_by_scheme": prov.get("selected_heldout_by_scheme")}
-        shapes = [model.selected_for] if model.selected_for else ["spheres", "clumps"]
-        return {"heldout": {s: block for s in shapes}}
-    report = prov.get("report")
-    if not report or not Path(report).exists():
-        return {}
-    from ..diagnosis.round2 import heldout_by_shape
+    """An adopted model's held-out figures for each shape it holds for, as the criticism that
+    chose it measured them (models.model_heldout, the one source the run report and the
+    design chart read too)."""
+    from ..models import model_heldout
 
-    return {"heldout": heldout_by_shape(json.loads(Path(report).read_text()))}
+    shapes = [model.selected_for] if model.selected_for else ["spheres", "clumps"]
+    out = {s: h for s in shapes if (h := model_heldout(model, s)) is not None}
+    return {"heldout": out} if out else {}

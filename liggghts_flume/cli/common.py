@@ -38,9 +38,12 @@ def scenario_args(p: argparse.ArgumentParser, parts=("flume", "stones", "run")) 
     g.add_argument("--max-time", type=float, default=4.0,
                    help="end time after the door opens, s, unless at rest before (default 4)")
     g.add_argument("--store", default="runs", help="directory of run directories (default runs)")
-    g.add_argument("--model", default="baseline",
-                   help="baseline (calibrated contact, assumed pads) or an adopted model: a name "
-                        "in inputs/models (e.g. extended-v2) or a .toml file")
+    g.add_argument("--model", default="default",
+                   help="default (the shape's best validated adopted model: the lowest "
+                        "held-out error of those with plausible values; the baseline when "
+                        "--contact table6 or --calibration is given), baseline (calibrated "
+                        "contact, assumed pads), a name in inputs/models (e.g. "
+                        "extended-v3-clumps) or a .toml file")
     g.add_argument("--export", action="store_true",
                    help="also write the ParaView time series (RUN_DIR/paraview)")
 
@@ -93,23 +96,36 @@ def scenario_from_args(a):
                     stone_shape=a.stone_shape, contact=contact_for(a, a.shape))
 
 
-def report_run(run_dir: Path, out: Path, model=None, response_times_s=None) -> int:
+def report_run(run_dir: Path, out: Path, model=None, response_times_s=None,
+               shape: str | None = None) -> int:
     """A finished run's summary and figures written to ``out`` and its headline numbers
-    printed (run, plot, demo and, through sweep.verbs.run_file, ``flume run FILE``)."""
+    printed (run, plot, demo and, through sweep.verbs.run_file, ``flume run FILE``), with
+    the model's measured error band (``models.error_band``) beside the sensed force."""
     from postproc.report import flume_report
     from postproc.run_files import RunFiles
 
-    summary = flume_report(run_dir, out, pad=None if model is None else model.pad,
-                           model_label="baseline" if model is None else model.label(),
-                           response_times_s=response_times_s)
+    from ..models import FlumeModel, error_band
+
+    model = FlumeModel() if model is None else model
+    params = RunFiles(run_dir).read_manifest()["parameters"]
+    shape = shape or params.get("shape")
+    band = error_band(model, shape) if shape in ("spheres", "clumps") else None
+    summary = flume_report(run_dir, out, pad=model.pad, model_label=model.label(),
+                           response_times_s=response_times_s, error_band=band)
     meas = ""
-    n_stones = RunFiles(run_dir).read_manifest()["parameters"].get("n_stones")
+    n_stones = params.get("n_stones")
     if n_stones is not None:       # a reduced cluster: the lab's value is of the full one
         meas = f"   (a reduced cluster of {n_stones} stones: no lab value to compare)"
     elif summary["measured_mean_N"] is not None:
         meas = (f"   measured {summary['measured_mean_N']:.1f} ± {summary['measured_sd_N']:.1f} N "
                 f"(Table 2, 3 tests)")
     print(f"impact force on the wall (sensed): {summary['impact_force_N']:.1f} N{meas}")
+    b = summary["error_band"]
+    print(f"model {model.label()}: " + (
+        f"measured error ×/÷ {b['factor']:.2f} (held-out log-RMSE {b['heldout_log_rmse']:.3f} "
+        f"against Tables 2-3; {b['source']}): {b['impact_force_lo_N']:.0f}-"
+        f"{b['impact_force_hi_N']:.0f} N" if b else
+        "no measured error band (no validation scored this model and pad for this shape)"))
     print(f"raw peak force: {summary['raw_peak_force_N'] + 0.0:.1f} N; stones inserted "
           f"{summary['n_stones_inserted']}, lost {summary['n_stones_lost']}; "
           f"LIGGGHTS wall-clock {summary['wallclock_s']:.0f} s")

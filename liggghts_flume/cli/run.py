@@ -35,14 +35,14 @@ def add_parsers(sub) -> None:
     p = sub.add_parser("demo", help="the default case end to end")
     p.add_argument("--out", default="results/demo")
     p.add_argument("--store", default="runs")
-    p.add_argument("--model", default="baseline",
-                   help="baseline or an adopted model (inputs/models/NAME.toml or a file)")
+    p.add_argument("--model", default="default",
+                   help="default (the clumps' best validated adopted model), baseline, or an "
+                        "adopted model (inputs/models/NAME.toml or a file)")
     p.set_defaults(func=cmd_demo, outputs={"store": "dir", "out": "dir"})
 
 
 def cmd_run(a) -> int:
     from ..experiments.flume import run_flume
-    from ..models import load_model
     from ..recalibrated_scenarios import apply_model
     from ..runstore import RunStore
 
@@ -60,13 +60,14 @@ def cmd_run(a) -> int:
             export_paraview(read_record(run_scenario(sf, store), verify=a.verify).path, None,
                             1, sf.model)
         return rc
-    model = load_model(a.model)
+    model, why = run_model(a)
     scenario = apply_model(model, scenario_from_args(a))
     model.pad.check_run(scenario.control)      # the model's pads can read this run
+    print(f"model: {model.label()}" + (f" ({why})" if why else ""))
     record = run_flume(scenario, store=RunStore(a.store, verify=getattr(a, "verify", False)))
     print(f"run directory: {record.path} (model: {model.label()})")
     rc = report_run(record.path, Path(a.out) if a.out else record.path / "report", model,
-                    response_times_s=_response_times(a))
+                    response_times_s=_response_times(a), shape=scenario.shape)
     if getattr(a, "export", False):
         export_paraview(record.path, None, 1, model)
     return rc
@@ -76,16 +77,17 @@ def cmd_deck(a) -> int:
     """The inputs of one flume run (deck, meshes, stone templates) without running LIGGGHTS:
     what ``flume run`` would give the solver, to read or to run by hand."""
     from ..experiments.flume import write_flume_inputs
-    from ..models import load_model
     from ..recalibrated_scenarios import apply_model
 
-    scenario = apply_model(load_model(a.model), scenario_from_args(a))
+    model, why = run_model(a)
+    scenario = apply_model(model, scenario_from_args(a))
     out = Path(a.out)
     if out.exists() and any(out.iterdir()):
         raise FlumeInputError("--out", a.out, "a new or empty directory")
     write_flume_inputs(scenario, out)
     print(f"{out / 'settle.in'} and {out / 'in.liggghts'}: the settling and the release of "
-          f"{scenario.label} (contact: {scenario.contact_model.source}); run them with: "
+          f"{scenario.label} (model {model.label()}; contact: {scenario.contact_model.source}); "
+          f"run them with: "
           f"cd {out} && liggghts -in settle.in && liggghts -in in.liggghts")
     return 0
 
@@ -105,6 +107,14 @@ def cmd_demo(a) -> int:
     a.contact, a.calibration, a.verify, a.export = "calibrated", None, False, False
     print("demo: C1 (53 stones, 8 kg), 45 deg, wall at the toe, clumps, perforated bed")
     return cmd_run(a)
+
+
+def run_model(a):
+    """(model, why) of a run's ``--model``: ``default`` is the shape's best validated model
+    (models.resolve_model), the baseline where the run brings its own contact."""
+    from ..recalibrated_scenarios import resolve_model
+
+    return resolve_model(a.model, a.shape, scenario=scenario_from_args(a))
 
 
 def _response_times(a):

@@ -353,13 +353,6 @@ def heap_calibration(cause: str, value, shape: str, *, baseline: bool) -> dict |
             "bracketed": heap.get("bracketed")}
 
 
-def heldout_by_shape(report: dict) -> dict:
-    """The per-shape validation block of a round-2 report (what an adopted model's campaign
-    records as its held-out figures)."""
-    return {shape: {k: v for k, v in block.items() if k != "baseline"}
-            for shape, block in report.get("per_shape", {}).items()}
-
-
 def _clean(obj):
     """NaN -> None, numpy -> Python, 6 significant digits: a JSON without NaN tokens."""
     return plain(obj, significant=6)

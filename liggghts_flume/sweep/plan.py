@@ -218,6 +218,10 @@ def run_sweep(plan: SweepPlan, out: Path | str, *, store: Path | str | None = No
              "sensor": plan.base.pad.describe(), "pad": dataclasses.asdict(plan.base.pad),
              "model": plan.base.model.label(),
              "model_source": plan.base.model.source,
+             # each shape's cases may run under their own model (the default is the shape's)
+             "model_by_shape": {c.scenario_file.scenario.shape: {
+                 "model": c.scenario_file.model.label(), "source": c.scenario_file.model.source,
+                 "pad": dataclasses.asdict(c.scenario_file.pad)} for c in plan.cases},
              "shape": plan.base.scenario.shape, "started_utc": started,
              "store": store_root}
     write_json_atomic(facts, out / "sweep.json")

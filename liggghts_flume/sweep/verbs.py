@@ -11,7 +11,7 @@ from ..errors import FlumeInputError
 RUN_FLAG_DEFAULTS = {"cluster": "C1", "shape": "clumps", "angle": 45.0, "offset": 0.0,
                      "bed": "perforated", "seed": 1, "spheres_per_clump": None, "max_time": 4.0,
                      "stone_shape": "rounded-v1",
-                     "model": "baseline"}
+                     "model": "default"}
 
 
 def add_parsers(sub) -> None:
