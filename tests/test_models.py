@@ -302,3 +302,16 @@ def test_the_error_band_of_every_committed_default_is_below_the_baseline():
         band = error_band(default_model(shape), shape)
         assert band["heldout_log_rmse"] <= band["baseline_heldout_log_rmse"]
         assert band["factor"] == pytest.approx(math.exp(band["heldout_log_rmse"]))
+
+
+def test_flume_models_lists_each_models_error_and_the_defaults(capsys):
+    from liggghts_flume.cli import main
+    from liggghts_flume.models import default_model
+
+    assert main(["models"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    marked = [ln.split()[:2] for ln in lines if ln.endswith("<- default")]
+    assert sorted(marked) == sorted([[default_model("clumps").name, "clumps"],
+                                     [default_model("spheres").name, "spheres"]])
+    # a shape's own selection is listed for its shape only
+    assert not any(ln.startswith("extended-v3-clumps") and " spheres " in ln for ln in lines)

@@ -19,6 +19,8 @@
     flume diagnose --measured FILE.csv --scenario small|paper --out DIR [--causes a,b]
                                                        what is wrong, its cause, the gain
     flume store check|clean [--store runs] [--verify]  broken runs and stale .tmp-* entries
+    flume models                                       the adopted models, their held-out error,
+                                                       each shape's default (the best validated)
     flume criticize [--features FILE] [--out DIR] [--rerun [--variant CAUSE=V1,V2 ...]]
                                                        round 2: pad-model and run causes,
                                                        joint fits, forward selection (from the

@@ -31,6 +31,33 @@ def add_parser(sub) -> None:
                         "(declared with the cause, diagnosis/causes/): the fit absorbing another error")
     p.set_defaults(func=cmd_adopt, outputs={"out": "file"})
 
+    p = sub.add_parser("models", help="the adopted models, their held-out error for each shape, "
+                       "and the default of each shape (the best validated)")
+    p.set_defaults(func=cmd_models)
+
+
+def cmd_models(a) -> int:
+    """One line a model and shape: its held-out log-RMSE (models.model_heldout), its
+    estimates' plausibility, and which model each shape runs by default."""
+    from ..models import FlumeModel, adopted_models, default_model, model_estimates, model_heldout
+
+    defaults = {s: default_model(s).name for s in ("spheres", "clumps")}
+    print(f"{'model':22s} {'shape':8s} {'held out':>8s}  estimates (plausibility)")
+    for m in [FlumeModel(), *adopted_models()]:
+        est = model_estimates(m)
+        what = ", ".join(f"{c} {e['estimate']} ({e.get('plausibility', 'not judged')})"
+                         for c, e in est.items()) or "none"
+        for shape in ("spheres", "clumps"):
+            h = model_heldout(m, shape)
+            if h is None and m.selected_for not in (None, shape):
+                continue
+            mark = "  <- default" if defaults[shape] == m.name else ""
+            err = f"{h['heldout_log_rmse']:8.3f}" if h else f"{'-':>8s}"
+            print(f"{m.name:22s} {shape:8s} {err}  {what}{mark}")
+    print("default: the lowest held-out log-RMSE of the models whose every estimate is "
+          "plausible (flume run --model baseline for the calibrated baseline)")
+    return 0
+
 
 def cmd_adopt(a) -> int:
     from ..models import MODEL_DIR, load_model, model_toml, next_model_name

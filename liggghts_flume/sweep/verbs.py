@@ -92,7 +92,8 @@ def cmd_sweep(a) -> int:
     n_cases = len(plan.cases) // len(plan.seeds)
     print(f"sweep {a.sweep_file}: {n_cases} case(s) x {len(plan.seeds)} seed(s) = "
           f"{len(plan.cases)} runs; varied: {', '.join(plan.varied_keys) or 'nothing'} "
-          f"({plan.combine}); shape {plan.base.scenario.shape}; pads: {plan.base.pad.describe()}")
+          f"({plan.combine}); shape {plan.base.scenario.shape}; model {plan.base.model.label()}; "
+          f"pads: {plan.base.pad.describe()}")
     if a.check:
         for c in plan.cases:
             print(f"  {c.label}: {c.scenario_file.scenario.label}")
