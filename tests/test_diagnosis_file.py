@@ -66,3 +66,18 @@ def test_the_cli_refuses_a_bad_diagnosis_file_before_any_run(tmp_path, capsys):
     assert code == 2
     assert "fold_by" in capsys.readouterr().err
     assert not (tmp_path / "store").exists() or not any((tmp_path / "store").iterdir())
+
+
+def test_a_diagnosis_scenario_criticises_the_calibrated_baseline(tmp_path):
+    """A run's default model (the shape's best validated) is not the criticism's baseline: a
+    diagnosis file that names no model runs the calibrated contact it criticises."""
+    from liggghts_flume.models import default_model
+    from liggghts_flume.scenario import Scenario
+
+    calibrated = {s: Scenario(shape=s).contact_model for s in ("spheres", "clumps")}
+    for shape in ("spheres", "clumps"):
+        path = tmp_path / f"{shape}.toml"
+        path.write_text(SMALL.replace('shape = "spheres"', f'shape = "{shape}"'))
+        run = get_scenario(str(path)).scenario("C1", 30, 0.25, 1)
+        assert default_model(shape).changes_runs          # the default would change the runs
+        assert run.contact_model == calibrated[shape]

@@ -167,7 +167,10 @@ def load_diagnosis_file(path: Path | str) -> DiagnosisScenario:
     for key in diag:
         if key not in DIAGNOSIS_KEYS:
             raise FlumeInputError(f"{where}: [diagnosis] key", key, ", ".join(DIAGNOSIS_KEYS))
-    sf = scenario_from_dict(doc, where=where, base_dir=path.parent, path=path)
+    # the criticism's baseline is the calibrated contact (what it criticises); a file names
+    # a model to criticise that one instead
+    sf = scenario_from_dict(doc, where=where, base_dir=path.parent, path=path,
+                            model_default="baseline")
     configs = _configurations(diag.get("configurations"), where)
     seeds = _seeds(diag.get("seeds", [1, 2, 3]), f"{where}: [diagnosis] seeds")
     variant_seeds = _seeds(diag.get("variant_seeds", [1]), f"{where}: [diagnosis] variant_seeds")
