@@ -81,6 +81,7 @@ def cmd_deck(a) -> int:
 
     model, why = run_model(a)
     scenario = apply_model(model, scenario_from_args(a))
+    print(f"model: {model.label()}" + (f" ({why})" if why else ""))
     out = Path(a.out)
     if out.exists() and any(out.iterdir()):
         raise FlumeInputError("--out", a.out, "a new or empty directory")
