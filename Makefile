@@ -9,7 +9,7 @@ STAMP   := $(VENV)/.installed
 SUDO    := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 APT     := DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get
 
-.PHONY: calibrate-clumps campaign-rounded campaign-faceted screen false-inclusion recalibrate install system-deps demo worked-example test test-package test-diagnosis test-slow meshes calibrate bench bench-campaign campaign campaign-small campaign-extended diagnose diagnose-rerun diagnose-paper diagnose-small clean distclean
+.PHONY: campaign-v3 calibrate-clumps campaign-rounded campaign-faceted screen false-inclusion recalibrate install system-deps demo worked-example test test-package test-diagnosis test-slow meshes calibrate bench bench-campaign campaign campaign-small campaign-extended diagnose diagnose-rerun diagnose-paper diagnose-small clean distclean
 
 ## system-deps: LIGGGHTS (Debian's liggghts) and the GL/EGL libraries off-screen pyvista needs;
 ##              liggghts recommends paraview, whose pvpython renders need xvfb: it comes with
@@ -136,6 +136,12 @@ campaign-rounded: install
 ##                   spheres, inputs/calibrated-faceted-v1.toml) -> results/campaign-faceted-v1/
 campaign-faceted: install
 	$(FLUME) campaign --stone-shape faceted-v1 --out results/campaign-faceted-v1
+
+## campaign-v3: the same grid re-run under the adopted extended-v3 models (issue 27: the spheres'
+##              run-out friction, the clumps' Hertz law; 70 new runs took 6,582 s on 2 shared
+##              workers) -> results/campaign-extended-v3/
+campaign-v3: install
+	$(FLUME) campaign --model extended-v3-spheres --model extended-v3-clumps --out results/campaign-extended-v3
 
 ## campaign-extended: the same grid with the adopted model (inputs/models/extended-v2.toml)
 campaign-extended: install
