@@ -10,6 +10,7 @@ its drop damping), and writes results/calibration/faceted-v1/heap_<field>_<value
     python benchmarks/heap_shape_check.py --field min_radius_ratio 0.15 --spheres 24
 
 2026-12-24: irregularity 0.35 gave 24.17 +- 1.04 deg (rolling 0) and 24.87 +- 1.20 (0.1).
+2026-12-25: min_radius_ratio 0.15 (rolling 0.1) gave 23.99 +- 1.30 deg (0.3: 24.75 +- 0.99).
 """
 
 from __future__ import annotations
