@@ -43,7 +43,7 @@ def add_parsers(sub) -> None:
 
 def cmd_run(a) -> int:
     from ..experiments.flume import run_flume
-    from ..recalibrated_scenarios import apply_model
+    from ..recalibrated_scenarios import apply_model, resolve_model
     from ..runstore import RunStore
 
     if getattr(a, "file", None):
@@ -60,8 +60,9 @@ def cmd_run(a) -> int:
             export_paraview(read_record(run_scenario(sf, store), verify=a.verify).path, None,
                             1, sf.model)
         return rc
-    model, why = run_model(a)
-    scenario = apply_model(model, scenario_from_args(a))
+    scenario = scenario_from_args(a)
+    model, why = resolve_model(a.model, a.shape, scenario=scenario)
+    scenario = apply_model(model, scenario)
     model.pad.check_run(scenario.control)      # the model's pads can read this run
     print(f"model: {model.label()}" + (f" ({why})" if why else ""))
     record = run_flume(scenario, store=RunStore(a.store, verify=getattr(a, "verify", False)))
@@ -77,10 +78,11 @@ def cmd_deck(a) -> int:
     """The inputs of one flume run (deck, meshes, stone templates) without running LIGGGHTS:
     what ``flume run`` would give the solver, to read or to run by hand."""
     from ..experiments.flume import write_flume_inputs
-    from ..recalibrated_scenarios import apply_model
+    from ..recalibrated_scenarios import apply_model, resolve_model
 
-    model, why = run_model(a)
-    scenario = apply_model(model, scenario_from_args(a))
+    scenario = scenario_from_args(a)
+    model, why = resolve_model(a.model, a.shape, scenario=scenario)
+    scenario = apply_model(model, scenario)
     print(f"model: {model.label()}" + (f" ({why})" if why else ""))
     out = Path(a.out)
     if out.exists() and any(out.iterdir()):
@@ -108,14 +110,6 @@ def cmd_demo(a) -> int:
     a.contact, a.calibration, a.verify, a.export = "calibrated", None, False, False
     print("demo: C1 (53 stones, 8 kg), 45 deg, wall at the toe, clumps, perforated bed")
     return cmd_run(a)
-
-
-def run_model(a):
-    """(model, why) of a run's ``--model``: ``default`` is the shape's best validated model
-    (models.resolve_model), the baseline where the run brings its own contact."""
-    from ..recalibrated_scenarios import resolve_model
-
-    return resolve_model(a.model, a.shape, scenario=scenario_from_args(a))
 
 
 def _response_times(a):
