@@ -8,6 +8,9 @@ its drop damping), and writes results/calibration/faceted-v1/heap_<field>_<value
 
     python benchmarks/heap_shape_check.py --field irregularity --rolling 0,0.1 0.35
     python benchmarks/heap_shape_check.py --field min_radius_ratio 0.15 --spheres 24
+    python benchmarks/heap_shape_check.py --field elongation --rolling 0.1 0.40:0.60
+
+A range field (``elongation`` b/a, ``flatness`` c/b) takes its values as ``lo:hi``.
 
 2026-12-24: irregularity 0.35 gave 24.17 +- 1.04 deg (rolling 0) and 24.87 +- 1.20 (0.1).
 2026-12-25: min_radius_ratio 0.15 (rolling 0.1) gave 23.99 +- 1.30 deg (0.3: 24.75 +- 0.99).
@@ -29,9 +32,28 @@ from liggghts_flume.rocks.shapes import StoneShape
 CAL = "inputs/calibrated-faceted-v1.toml"
 SEEDS = range(11, 27)
 OUT = Path("results/calibration/faceted-v1")
-# the one-number fields (elongation and flatness are ranges)
-FIELDS = [f.name for f in dataclasses.fields(StoneShape)
-          if f.name != "style" and not isinstance(f.default, tuple)]
+FIELDS = [f.name for f in dataclasses.fields(StoneShape) if f.name != "style"]
+# the fields that are uniform ranges (b/a, c/b): a value is "lo:hi"
+RANGE_FIELDS = [f.name for f in dataclasses.fields(StoneShape) if isinstance(f.default, tuple)]
+
+
+def _value(field: str, raw: str):
+    if field in RANGE_FIELDS:
+        lo, sep, hi = raw.partition(":")
+        if not sep:
+            raise SystemExit(f"--field {field}: a value is a range lo:hi (e.g. 0.4:0.6), "
+                             f"not {raw!r}")
+        return (float(lo), float(hi))
+    return int(raw) if field == "vertices" else float(raw)
+
+
+def _label(v) -> str:
+    return f"{v[0]:g}-{v[1]:g}" if isinstance(v, tuple) else f"{v:g}"
+
+
+def _cell(v):
+    """A value as the table holds it: a range as its label, a number as itself."""
+    return _label(v) if isinstance(v, tuple) else v
 
 
 def main() -> None:
@@ -40,26 +62,26 @@ def main() -> None:
     ap.add_argument("--rolling", default="0", help="comma-separated rolling frictions (epsd2)")
     ap.add_argument("--spheres", type=int, default=24, help="spheres a clump (faceted-v1: 24)")
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("values", nargs="+", type=float)
+    ap.add_argument("values", nargs="+")
     a = ap.parse_args()
     rolling = [float(r) for r in a.rolling.split(",")]
-    cast = int if a.field == "vertices" else float
+    values = [_value(a.field, v) for v in a.values]
     base_shape = stone_shape_preset("faceted-v1")
     base = HeapTest(shape="clumps", base_contact=calibrated_contact("clumps", CAL, parts=("drop",)),
                     spheres_per_clump=a.spheres, friction=0.38, stone_shape=base_shape)
-    tests = [base.replace(stone_shape=base_shape.replace(**{a.field: cast(v)}),
+    tests = [base.replace(stone_shape=base_shape.replace(**{a.field: v}),
                           rolling_friction=r, seed=s)
-             for v in a.values for r in rolling for s in SEEDS]
+             for v in values for r in rolling for s in SEEDS]
     rows = run_parallel(heap_point, [(t, "runs") for t in tests], workers=a.workers,
                         desc=f"heaps ({a.field})")
     for row, t in zip(rows, tests):
-        row[a.field] = getattr(t.stone_shape, a.field)
+        row[a.field] = _cell(getattr(t.stone_shape, a.field))
         row["spheres_per_clump"] = a.spheres
     table = pd.DataFrame(rows)
     suffix = "" if a.spheres == 24 else f"_{a.spheres}spheres"
-    for v in a.values:
-        table[table[a.field] == cast(v)].to_csv(OUT / f"heap_{a.field}_{v:g}{suffix}.csv",
-                                                index=False)
+    for v in values:
+        table[table[a.field] == _cell(v)].to_csv(OUT / f"heap_{a.field}_{_label(v)}{suffix}.csv",
+                                                  index=False)
     g = table.groupby([a.field, "rolling_friction"])["repose_deg"]
     print(pd.DataFrame({"mean": g.mean(), "sem": g.sem(), "sd": g.std(), "n": g.count()}).round(2))
 

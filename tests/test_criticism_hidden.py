@@ -80,7 +80,7 @@ def _synthesized(store, sc, planted, seed, path):
     dirs = iter(json.loads(truth.read_text())["run_dirs"])
     out = []
     for cfg in sc.configurations:
-        for k in range(1, len(sc.synthetic_seeds(seed)) + 1):
+        for k in range(1, len(sc.synthetic_seeds(seed, 0)) + 1):
             r = FlumeRunResult(next(dirs))
             for loc, padname in F.LOCATION_PAD.items():
                 if padname not in r.pads or loc not in sc.locations(cfg[2]):

@@ -133,6 +133,24 @@ def test_a_scenario_can_name_the_values_it_tries():
         rf.grid(paper.base, paper.sensors, (0.9,))             # outside 0-0.6
 
 
+def test_every_synthetic_test_is_a_packing_of_its_own():
+    """As in the lab, every test of every configuration is a fresh packing: no two cells of
+    a synthetic data set share one (a shared packing shifts every cell alike), no two draws
+    meet, and none is a baseline or variant seed."""
+    from liggghts_flume.diagnosis.scenarios import MAX_CONFIGURATIONS
+
+    paper = get_scenario("paper")
+    n = len(paper.configurations)
+    seeds = [s for draw in (0, 1, 999_999) for i in range(n)
+             for s in paper.synthetic_seeds(draw, i)]
+    assert len(seeds) == len(set(seeds)) == 3 * 3 * n
+    assert min(seeds) > max(paper.seeds + paper.variant_seeds)
+    last = [s for draw in (7, 8) for s in paper.synthetic_seeds(draw, MAX_CONFIGURATIONS - 1)]
+    assert len(set(last + [s for i in range(n) for s in paper.synthetic_seeds(8, i)])) == 6 + 3 * n
+    with pytest.raises(FlumeInputError, match="configuration.*0-99"):
+        paper.synthetic_seeds(1, MAX_CONFIGURATIONS)
+
+
 def _write(path, rows, header="cluster,angle_deg,offset_m,location,test,force_N"):
     path.write_text(header + "\n" + "\n".join(rows) + "\n")
     return path

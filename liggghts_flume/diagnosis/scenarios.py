@@ -28,6 +28,10 @@ from ..scenario import RunControl, Scenario
 from ..scenario_file import SECTIONS, read_toml, scenario_from_dict
 from .causes import SensorSettings, get_cause
 
+# A synthetic data set numbers its packings 1000 (seed + 1) + 10 i + k (configuration i,
+# test k = 1-3): room for this many configurations before two draws' seeds could meet
+MAX_CONFIGURATIONS = 100
+
 
 @dataclass(frozen=True)
 class DiagnosisScenario:
@@ -61,9 +65,20 @@ class DiagnosisScenario:
     def cells(self) -> list[tuple[str, float, float, str]]:
         return [(c, a, o, loc) for c, a, o in self.configurations for loc in self.locations(o)]
 
-    def synthetic_seeds(self, seed: int) -> tuple[int, int, int]:
-        """The packings of a synthetic data set's three tests: never the baseline's seeds."""
-        return tuple(1000 * (seed + 1) + k for k in (1, 2, 3))
+    def synthetic_seeds(self, seed: int, configuration: int) -> tuple[int, int, int]:
+        """The packings of a synthetic data set's three tests of the ``configuration``-th
+        configuration: never the baseline's seeds, and never another configuration's.  The
+        lab packed its stones afresh for every test, so no two cells share a packing; with
+        the same three packings in every configuration (as here before 2026-12-25) a packing
+        that reads low reads low in every cell, a shift no pad cause should be fitted to
+        (seed 33090 of the landing test: three packings reading the nine walls 0.28 in log
+        below the baseline's, a 13.9 ms window kept after the planted restitution)."""
+        if not 0 <= configuration < MAX_CONFIGURATIONS:
+            raise FlumeInputError("configuration", configuration,
+                                  f"an index 0-{MAX_CONFIGURATIONS - 1} (a synthetic data "
+                                  f"set's seeds leave room for {MAX_CONFIGURATIONS} "
+                                  "configurations)")
+        return tuple(1000 * (seed + 1) + 10 * configuration + k for k in (1, 2, 3))
 
 
 def _small() -> DiagnosisScenario:

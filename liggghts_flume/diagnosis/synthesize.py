@@ -1,7 +1,9 @@
 """``synthesize``: measured-like data from the pipeline with effects planted.
 
 Each cell gets three tests, as in the lab.  Each test is its own flume run (a new random
-packing: seeds ``DiagnosisScenario.synthetic_seeds(seed)``, never the baseline's) with the
+packing, as the lab packed its stones afresh for every test: seeds
+``DiagnosisScenario.synthetic_seeds(seed, i)`` for the i-th configuration, never the
+baseline's and never another configuration's) with the
 effects switched on, read by the pad model with the pad effects switched on (the expected
 peak over the frame phase, as the criticism's features read every run), times a
 lognormal measurement error whose SD is the relative scatter of the paper's tests (Tables 2-3,
@@ -67,10 +69,10 @@ def synthesize(effects: dict, scenario: str | DiagnosisScenario = "small", *, se
     sensors = sc.sensors
     for name, v in effects.items():
         sensors = get_cause(name).apply_sensor(sensors, v)
-    test_seeds = sc.synthetic_seeds(seed)
+    test_seeds = {cfg: sc.synthetic_seeds(seed, i) for i, cfg in enumerate(sc.configurations)}
     jobs, keys = [], []
     for cfg in sc.configurations:
-        for test, s in enumerate(test_seeds, 1):
+        for test, s in enumerate(test_seeds[cfg], 1):
             scen = sc.scenario(*cfg, s)
             for name, v in effects.items():
                 scen = get_cause(name).apply_run(scen, v)
@@ -100,6 +102,8 @@ def synthesize(effects: dict, scenario: str | DiagnosisScenario = "small", *, se
     if truth is not None:
         Path(truth).write_text(json.dumps(
             {"effects": effects, "scenario": sc.name, "seed": seed,
-             "test_seeds": list(test_seeds), "measurement_log_sd": sd,
+             "test_seeds": [{"configuration": list(cfg), "seeds": list(v)}
+                            for cfg, v in test_seeds.items()],
+             "measurement_log_sd": sd,
              "run_dirs": [r["run_dir"] for r in results]}, indent=2))
     return df
