@@ -14,6 +14,8 @@ A range field (``elongation`` b/a, ``flatness`` c/b) takes its values as ``lo:hi
 
 2026-12-24: irregularity 0.35 gave 24.17 +- 1.04 deg (rolling 0) and 24.87 +- 1.20 (0.1).
 2026-12-25: min_radius_ratio 0.15 (rolling 0.1) gave 23.99 +- 1.30 deg (0.3: 24.75 +- 0.99).
+2026-12-25: rolling 0.1, b/a 0.45-0.70 gave 23.62 +- 1.16 deg; c/b 0.35-0.65 gave 25.30 +- 1.61
+(SD 6.4; faceted-v1's ranges b/a 0.55-0.85, c/b 0.45-0.80).
 """
 
 from __future__ import annotations
@@ -30,7 +32,6 @@ from liggghts_flume.experiments.heap import HeapTest
 from liggghts_flume.rocks.shapes import StoneShape
 
 CAL = "inputs/calibrated-faceted-v1.toml"
-SEEDS = range(11, 27)
 OUT = Path("results/calibration/faceted-v1")
 FIELDS = [f.name for f in dataclasses.fields(StoneShape) if f.name != "style"]
 # the fields that are uniform ranges (b/a, c/b): a value is "lo:hi"
@@ -62,23 +63,29 @@ def main() -> None:
     ap.add_argument("--rolling", default="0", help="comma-separated rolling frictions (epsd2)")
     ap.add_argument("--spheres", type=int, default=24, help="spheres a clump (faceted-v1: 24)")
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--seeds", default="11-26",
+                    help="fill seeds first-last (default the calibration's verify seeds 11-26; "
+                         "27-42 confirms a value picked on those)")
     ap.add_argument("values", nargs="+")
     a = ap.parse_args()
     rolling = [float(r) for r in a.rolling.split(",")]
     values = [_value(a.field, v) for v in a.values]
+    first, _, last = a.seeds.partition("-")
+    seeds = range(int(first), int(last or first) + 1)
     base_shape = stone_shape_preset("faceted-v1")
     base = HeapTest(shape="clumps", base_contact=calibrated_contact("clumps", CAL, parts=("drop",)),
                     spheres_per_clump=a.spheres, friction=0.38, stone_shape=base_shape)
     tests = [base.replace(stone_shape=base_shape.replace(**{a.field: v}),
                           rolling_friction=r, seed=s)
-             for v in values for r in rolling for s in SEEDS]
+             for v in values for r in rolling for s in seeds]
     rows = run_parallel(heap_point, [(t, "runs") for t in tests], workers=a.workers,
                         desc=f"heaps ({a.field})")
     for row, t in zip(rows, tests):
         row[a.field] = _cell(getattr(t.stone_shape, a.field))
         row["spheres_per_clump"] = a.spheres
     table = pd.DataFrame(rows)
-    suffix = "" if a.spheres == 24 else f"_{a.spheres}spheres"
+    suffix = ("" if a.spheres == 24 else f"_{a.spheres}spheres") + \
+        ("" if a.seeds == "11-26" else f"_seeds{a.seeds}")
     for v in values:
         table[table[a.field] == _cell(v)].to_csv(OUT / f"heap_{a.field}_{_label(v)}{suffix}.csv",
                                                   index=False)
