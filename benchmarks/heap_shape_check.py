@@ -63,6 +63,9 @@ def main() -> None:
     ap.add_argument("--rolling", default="0", help="comma-separated rolling frictions (epsd2)")
     ap.add_argument("--spheres", type=int, default=24, help="spheres a clump (faceted-v1: 24)")
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--copies", type=int, default=1,
+                    help="the cluster's stones x this (1: C1's 53 stones, a heap 3-4 stones "
+                         "high; 3: 159 stones, the hopper filled to about 0.5 of its 0.6 m)")
     ap.add_argument("--seeds", default="11-26",
                     help="fill seeds first-last (default the calibration's verify seeds 11-26; "
                          "27-42 confirms a value picked on those)")
@@ -74,7 +77,8 @@ def main() -> None:
     seeds = range(int(first), int(last or first) + 1)
     base_shape = stone_shape_preset("faceted-v1")
     base = HeapTest(shape="clumps", base_contact=calibrated_contact("clumps", CAL, parts=("drop",)),
-                    spheres_per_clump=a.spheres, friction=0.38, stone_shape=base_shape)
+                    spheres_per_clump=a.spheres, friction=0.38, stone_shape=base_shape,
+                    copies=a.copies)
     tests = [base.replace(stone_shape=base_shape.replace(**{a.field: v}),
                           rolling_friction=r, seed=s)
              for v in values for r in rolling for s in seeds]
@@ -83,9 +87,11 @@ def main() -> None:
     for row, t in zip(rows, tests):
         row[a.field] = _cell(getattr(t.stone_shape, a.field))
         row["spheres_per_clump"] = a.spheres
+        row["copies"] = a.copies
     table = pd.DataFrame(rows)
     suffix = ("" if a.spheres == 24 else f"_{a.spheres}spheres") + \
-        ("" if a.seeds == "11-26" else f"_seeds{a.seeds}")
+        ("" if a.seeds == "11-26" else f"_seeds{a.seeds}") + \
+        ("" if a.copies == 1 else f"_x{a.copies}")
     for v in values:
         table[table[a.field] == _cell(v)].to_csv(OUT / f"heap_{a.field}_{_label(v)}{suffix}.csv",
                                                   index=False)
