@@ -15,7 +15,8 @@ A range field (``elongation`` b/a, ``flatness`` c/b) takes its values as ``lo:hi
 2026-12-24: irregularity 0.35 gave 24.17 +- 1.04 deg (rolling 0) and 24.87 +- 1.20 (0.1).
 2026-12-25: min_radius_ratio 0.15 (rolling 0.1) gave 23.99 +- 1.30 deg (0.3: 24.75 +- 0.99).
 2026-12-25: rolling 0.1, b/a 0.45-0.70 gave 23.62 +- 1.16 deg; c/b 0.35-0.65 gave 25.30 +- 1.61
-(SD 6.4; faceted-v1's ranges b/a 0.55-0.85, c/b 0.45-0.80).
+(SD 6.4; faceted-v1's ranges b/a 0.55-0.85, c/b 0.45-0.80), 24.19 +- 0.95 on seeds 27-42.
+2026-12-25: 48 spheres a clump gave 26.42 +- 1.45 deg (seeds 11-26), 24.72 +- 1.16 (27-42).
 """
 
 from __future__ import annotations
