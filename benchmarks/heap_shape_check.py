@@ -65,8 +65,8 @@ def main() -> None:
     ap.add_argument("--spheres", type=int, default=24, help="spheres a clump (faceted-v1: 24)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--copies", type=int, default=1,
-                    help="the cluster's stones x this (1: C1's 53 stones, a heap 3-4 stones "
-                         "high; 3: 159 stones, the hopper filled to about 0.5 of its 0.6 m)")
+                    help="the cluster's stones x this (1: C1's 53 stones, a column 0.22 m high; "
+                         "3: 159 stones, the hopper full to its 0.6 m)")
     ap.add_argument("--seeds", default="11-26",
                     help="fill seeds first-last (default the calibration's verify seeds 11-26; "
                          "27-42 confirms a value picked on those)")
