@@ -446,7 +446,8 @@ def test_a_cause_that_gains_under_one_held_out_scheme_only_is_not_kept(tmp_path)
     """A pad window planted in the 30 deg cells only (the other angles measured at the
     baseline): fitted on one cluster it predicts the other (both have 30 deg cells), so held
     out by cluster it gains; fitted on two angles it does not predict the third.  A cause is
-    kept only if it gains under both schemes, so nothing is selected."""
+    kept only if it gains under both schemes, so the window is not kept, and what is kept (on
+    most draws nothing) gained under both."""
     seed = fresh_seed()
     rng = np.random.default_rng(seed)
     window = math.exp(random.Random(seed).uniform(math.log(0.08), math.log(0.2)))
@@ -462,12 +463,24 @@ def test_a_cause_that_gains_under_one_held_out_scheme_only_is_not_kept(tmp_path)
     assert set(joint.fold_schemes(data)) == {"cluster", "angle_deg"}
     sel = joint.forward_selection(data, ["sensor_window", "sensor_capacity"], seed=seed)
     step = sel["steps"][0]
-    assert step["gain_by_scheme"]["cluster"] > 0
+    window_row = next(o for o in step["others"] if o["cause"] == "sensor_window")
+    base = sel["path"][0]["heldout_by_scheme"]
+    assert base["cluster"] - window_row["heldout_by_scheme"]["cluster"] > 0, window_row
     # what holds it back is the angle scheme: its gain is within the current model's scatter
     # or does not hold with the cells resampled
-    assert (step["p_family_by_scheme"]["angle_deg"] >= joint.ALPHA
-            or step["gain_low_one_sided"]["angle_deg"] <= 0), step
-    assert sel["selected"] == [], sel["steps"]
+    assert (window_row["p_family_by_scheme"]["angle_deg"] >= joint.ALPHA
+            or window_row["gain_low_one_sided"]["angle_deg"] <= 0), window_row
+    assert not window_row["admissible"]
+    assert "sensor_window" not in [s["cause"] for s in sel["selected"]], sel["steps"]
+    # The capacity is no part of the truth, but where the 30 deg cells happen to be the
+    # strongest a low capacity clips them as the window lowers them, and then it can gain
+    # under both schemes (seed 56841: 36 kPa, gains 0.273 by cluster and 0.114 by angle,
+    # bounds +0.101 and +0.026; 0 of 30 other draws).  Whatever is kept must have passed
+    # both schemes.
+    for st in sel["steps"]:
+        if st["kept"]:
+            assert all(p < joint.ALPHA for p in st["p_family_by_scheme"].values()), st
+            assert all(lo > 0 for lo in st["gain_low_one_sided"].values()), st
 
 
 def test_a_cause_s_power_is_its_largest_effect_on_the_cells_in_standard_errors(tmp_path):
