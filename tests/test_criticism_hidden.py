@@ -77,10 +77,12 @@ def _synthesized(store, sc, planted, seed, path):
     (configuration, test, location, capacity in Pa, PadSignal)."""
     truth = path.with_suffix(".truth.json")
     synthesize(planted, sc, seed=seed, out=path, truth=truth, store_root=store)
-    dirs = iter(json.loads(truth.read_text())["run_dirs"])
+    record = json.loads(truth.read_text())
+    dirs = iter(record["run_dirs"])
     out = []
-    for cfg in sc.configurations:
-        for k in range(1, len(sc.synthetic_seeds(seed, 0)) + 1):
+    for entry in record["test_seeds"]:              # the runs in the order synthesize made them
+        cfg = tuple(entry["configuration"])
+        for k in range(1, len(entry["seeds"]) + 1):
             r = FlumeRunResult(next(dirs))
             for loc, padname in F.LOCATION_PAD.items():
                 if padname not in r.pads or loc not in sc.locations(cfg[2]):
